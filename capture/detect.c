@@ -364,3 +364,57 @@ kt_status kt_tag_detector_detect(kt_tag_detector *det, const kt_image *img, kt_t
     *count = n;
     return KT_OK;
 }
+
+kt_status kt_tag_family_code_count(const char *family, size_t *out)
+{
+    const kt__tag_family_entry *e = family ? kt__find_family(family) : NULL;
+    if (!e)
+        return kt__unknown_family(family ? family : "(null)");
+    apriltag_family_t *fam = e->create();
+    if (!fam)
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "tag family %s", e->name);
+    *out = fam->ncodes;
+    e->destroy(fam);
+    return KT_OK;
+}
+
+kt_status kt_tag_pattern_get(const char *family, int id, kt_tag_pattern *out)
+{
+    const kt__tag_family_entry *e = family ? kt__find_family(family) : NULL;
+    if (!e)
+        return kt__unknown_family(family ? family : "(null)");
+    apriltag_family_t *fam = e->create();
+    if (!fam)
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "tag family %s", e->name);
+    kt_status s = KT_OK;
+    if (id < 0 || (uint32_t)id >= fam->ncodes) {
+        s = kt_fail(KT_ERR_INVALID_ARG, "tag family %s: id %d out of range, expected 0..%u", e->name, id,
+                    (unsigned)fam->ncodes - 1u);
+    } else if (fam->total_width <= 0 || fam->total_width > KT_TAG_PATTERN_MAX) {
+        s = kt_fail(KT_ERR_UNSUPPORTED, "tag family %s: %d cells per side, at most %d supported", e->name,
+                    fam->total_width, KT_TAG_PATTERN_MAX);
+    } else {
+        image_u8_t *im = apriltag_to_image(fam, id);
+        if (!im) {
+            s = kt_fail(KT_ERR_OUT_OF_MEMORY, "tag family %s: drawing id %d", e->name, id);
+        } else {
+            kt_tag_pattern p;
+            memset(&p, 0, sizeof p);
+            p.id = id;
+            p.total_width = fam->total_width;
+            p.width_at_border = fam->width_at_border;
+            p.border_start = (fam->total_width - fam->width_at_border) / 2;
+            p.reversed_border = fam->reversed_border;
+            for (int r = 0; r < p.total_width; ++r)
+                for (int c = 0; c < p.total_width; ++c)
+                    p.cells[r * p.total_width + c] = im->buf[r * im->stride + c] ? 255 : 0;
+            /* libapriltag does not export image_u8_destroy; its image_u8_create is two
+             * callocs (the struct and the buffer). */
+            free(im->buf);
+            free(im);
+            *out = p;
+        }
+    }
+    e->destroy(fam);
+    return s;
+}

@@ -25,6 +25,7 @@
 #define KT_CAPTURE_DETECT_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 #include "capture/image.h"
 #include "core/status.h"
@@ -100,6 +101,32 @@ typedef struct kt_tag_detector kt_tag_detector;
 /* Number of families known, and the i-th family name (NULL when i is out of range). */
 size_t kt_tag_family_count(void);
 const char *kt_tag_family_name(size_t i);
+
+/* The printed pattern of one tag, as AprilTag draws it (apriltag_to_image): a square of
+ * total_width x total_width cells, row 0 at the top of the upright tag, column 0 at its
+ * left; cells[row * total_width + col] is 0 for black, 255 for white. The black square whose
+ * edge is a markerset's tag size (capture/markerset.h) spans the middle width_at_border
+ * cells, starting at cell border_start in both directions; the cells outside it are the
+ * family's white quiet ring (tag36h11: 10 cells, border 8 starting at 1). With
+ * reversed_border (tagStandard41h12 and others) the data bits reach outside that square. */
+#define KT_TAG_PATTERN_MAX 16
+typedef struct kt_tag_pattern {
+    int id;
+    int total_width;     /* cells per side, <= KT_TAG_PATTERN_MAX */
+    int width_at_border; /* cells per side of the black square */
+    int border_start;    /* first cell of the black square */
+    int reversed_border; /* non-zero: data bits outside the black square's edge */
+    uint8_t cells[KT_TAG_PATTERN_MAX * KT_TAG_PATTERN_MAX];
+} kt_tag_pattern;
+
+/* Number of codes (valid ids 0..count-1) of `family`; KT_ERR_NOT_FOUND for an unknown
+ * family. */
+kt_status kt_tag_family_code_count(const char *family, size_t *out);
+
+/* The pattern of tag `id` of `family`. KT_ERR_NOT_FOUND for an unknown family,
+ * KT_ERR_INVALID_ARG for an id out of range, KT_ERR_OUT_OF_MEMORY. This builds the family
+ * (cheap: no decode table); callers drawing many tags should cache patterns. */
+kt_status kt_tag_pattern_get(const char *family, int id, kt_tag_pattern *out);
 
 /* Validates the options without building a detector: KT_OK, KT_ERR_NOT_FOUND for an unknown
  * family (the detail lists the known ones), KT_ERR_INVALID_ARG for a value out of range or a
