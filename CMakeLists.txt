@@ -39,6 +39,7 @@ add_subdirectory(core)
 add_subdirectory(solver)
 add_subdirectory(capture)
 add_subdirectory(datasets)
+add_subdirectory(retarget)
 add_subdirectory(cli)
 
 if(KT_BUILD_TESTS)

@@ -11,6 +11,7 @@
 #include "core/atomic_file.h"
 #include "datasets/character.h"
 #include "solver/humanoid.h"
+#include "tests/kt_gltf_validator.h"
 #include "tests/kt_test.h"
 
 #define TMP KT_TEST_TMP "/character"
@@ -19,31 +20,6 @@ static void mk_tmp(void)
 {
     mkdir(KT_TEST_TMP, 0777);
     mkdir(TMP, 0777);
-}
-
-/* Runs the validator on `path`; returns its exit status (0: no errors), or -1 when the
- * validator is not installed (with a message saying how to install it). */
-static int run_validator(const char *path)
-{
-    char check[1024];
-    snprintf(check, sizeof check, "%s/node_modules/gltf-validator/package.json", KT_GLTF_VALIDATOR_DIR);
-    if (access(check, R_OK) != 0 || access(KT_NODE, X_OK) != 0) {
-        fprintf(stderr,
-                "glTF-Validator missing: need node (%s) and %s; run scripts/setup.sh "
-                "(it runs npm ci in tests/gltf_validator)\n",
-                KT_NODE, check);
-        return -1;
-    }
-    char cmd[2048];
-    snprintf(cmd, sizeof cmd, "'%s' '%s/validate.mjs' '%s' 2>&1", KT_NODE, KT_GLTF_VALIDATOR_DIR, path);
-    FILE *p = popen(cmd, "r");
-    if (!p)
-        return -1;
-    char line[1024];
-    while (fgets(line, sizeof line, p))
-        fputs(line, stdout); /* the summary, and every warning or error */
-    int rc = pclose(p);
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
 static int validate_kind(kt_character_kind kind, const char *ext)
@@ -60,7 +36,7 @@ static int validate_kind(kt_character_kind kind, const char *ext)
         fprintf(stderr, "write %s: %s\n", path, kt_status_detail());
         return -3;
     }
-    return run_validator(path);
+    return kt_test_gltf_validate(path);
 }
 
 KT_TEST(validator_accepts_tall_glb)
@@ -87,7 +63,7 @@ KT_TEST(validator_rejects_broken_file)
     mk_tmp();
     const char *json = "{\"asset\":{\"version\":\"2.0\"},\"nodes\":[{\"mesh\":3}]}";
     KT_ASSERT_OK(kt_file_write_atomic(TMP "/broken.gltf", json, strlen(json)));
-    KT_ASSERT(run_validator(TMP "/broken.gltf") == 1);
+    KT_ASSERT(kt_test_gltf_validate(TMP "/broken.gltf") == 1);
 }
 
 static double dist(const kt_character *c, int a, int b)
