@@ -12,8 +12,8 @@ file(GLOB KT_CAPTURE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c $
      ${CMAKE_CURRENT_SOURCE_DIR}/*_ceres.cc)
 add_library(kt_capture STATIC ${KT_CAPTURE_SOURCES})
 kt_project_target(kt_capture)
+# POSIX for threads, file system calls and clocks.
+target_compile_definitions(kt_capture PRIVATE _POSIX_C_SOURCE=200809L)
 target_include_directories(kt_capture SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${KT_APRILTAG_INCLUDE_DIR})
-# AprilTag's headers pull in pthread.h and its time utilities.
-set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/detect.c PROPERTIES COMPILE_DEFINITIONS _POSIX_C_SOURCE=200809L)
 target_link_libraries(kt_capture PUBLIC kt_solver kt_core m
                       PRIVATE opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d PkgConfig::APRILTAG Ceres::ceres Threads::Threads)

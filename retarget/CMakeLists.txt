@@ -4,6 +4,7 @@ file(GLOB KT_RETARGET_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c 
 if(KT_RETARGET_SOURCES)
   add_library(kt_retarget STATIC ${KT_RETARGET_SOURCES})
   kt_project_target(kt_retarget)
+  target_compile_definitions(kt_retarget PRIVATE _POSIX_C_SOURCE=200809L)
   target_link_libraries(kt_retarget PUBLIC kt_datasets kt_capture kt_solver kt_core m PRIVATE Ceres::ceres)
 else()
   add_library(kt_retarget INTERFACE)
