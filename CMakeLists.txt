@@ -16,10 +16,21 @@ endif()
 option(KT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(KT_BUILD_TESTS "Build the test suite" ON)
 option(KT_BUILD_BENCH "Build the benchmarks (needs Orocos KDL for bench/ik_chain)" ON)
+option(KT_FUZZ "Build the libFuzzer harnesses (clang) instead of the tests; implies ASan+UBSan" OFF)
 
 if(KT_SANITIZE)
   # -O1 keeps the sanitized suite fast enough to run in full on every CI run.
   add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+if(KT_FUZZ)
+  if(NOT CMAKE_C_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "KT_FUZZ needs clang: configure with CC=clang CXX=clang++")
+  endif()
+  # Coverage instrumentation on every library; the harnesses link libFuzzer's main.
+  add_compile_options(-O1 -g -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -40,12 +51,14 @@ add_subdirectory(solver)
 add_subdirectory(capture)
 add_subdirectory(datasets)
 add_subdirectory(retarget)
-add_subdirectory(cli)
+if(NOT KT_FUZZ)
+  add_subdirectory(cli)
+endif()
 
 if(KT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-if(KT_BUILD_BENCH)
+if(KT_BUILD_BENCH AND NOT KT_FUZZ)
   add_subdirectory(bench)
 endif()

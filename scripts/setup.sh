@@ -5,6 +5,7 @@ set -euo pipefail
 
 packages=(
   gcc g++ cmake ninja-build pkg-config # toolchain
+  clang libclang-rt-14-dev             # tests/: the libFuzzer harnesses (clang's libFuzzer and sanitizers)
   libjansson-dev                       # core/: JSON configuration
   libceres-dev libeigen3-dev           # solver/: the Ceres backend
   liborocos-kdl-dev                    # bench/: Orocos KDL, the peer of bench_ik_chain

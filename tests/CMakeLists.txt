@@ -2,6 +2,9 @@
 # registered with ctest. Tests find the shared data through KT_SHARED_DATA.
 set(KT_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH "Third-party test data")
 file(GLOB KT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/test_*.c)
+if(KT_FUZZ)
+  set(KT_TEST_SOURCES "") # the clang fuzzing build runs the harnesses only
+endif()
 foreach(src ${KT_TEST_SOURCES})
   get_filename_component(unit ${src} NAME_WE)
   get_filename_component(dir ${src} DIRECTORY)
@@ -33,4 +36,85 @@ foreach(src ${KT_TEST_SOURCES})
   string(REGEX REPLACE "^test_" "" unit ${unit})
   target_compile_definitions(test_${module}_${unit} PRIVATE KT_NODE="${KT_NODE_EXECUTABLE}"
                              KT_GLTF_VALIDATOR_DIR="${PROJECT_SOURCE_DIR}/tests/gltf_validator")
+endforeach()
+
+# Fuzz harnesses: tests/<module>/fuzz_<unit>.c define LLVMFuzzerTestOneInput. Their header
+# comment names the seeds: "KT_FUZZ_SHARED_SEEDS: files under ../shared/data",
+# "KT_FUZZ_SEED_DIRS: folders under tests/fuzz_seeds", "KT_FUZZ_MAX_LEN: bytes"; crash inputs
+# saved under tests/fuzz_regressions/<unit>/ are replayed too.
+#   - every build: the harness + tests/fuzz_replay.c replays the seeds and deterministic
+#     mutants of them (ctest <module>/fuzz_<unit>, label unit, so the ASan build runs it);
+#   - KT_FUZZ (clang): the harness + libFuzzer runs coverage-guided for KT_FUZZ_SECONDS
+#     (ctest fuzz/<module>/<unit>, label fuzz), new inputs kept in the build folder.
+set(KT_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer harness runs in the suite")
+set(KT_FUZZ_REPLAY_MUTANTS 2000 CACHE STRING "Mutants per seed the replay tests run")
+file(GLOB KT_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/fuzz_*.c)
+foreach(src ${KT_FUZZ_SOURCES})
+  get_filename_component(unit ${src} NAME_WE)
+  get_filename_component(dir ${src} DIRECTORY)
+  get_filename_component(module ${dir} NAME)
+  string(REGEX REPLACE "^fuzz_" "" unit ${unit})
+  file(STRINGS ${src} shared_line REGEX "KT_FUZZ_SHARED_SEEDS:")
+  file(STRINGS ${src} dirs_line REGEX "KT_FUZZ_SEED_DIRS:")
+  file(STRINGS ${src} len_line REGEX "KT_FUZZ_MAX_LEN:")
+  set(seeds "")
+  if(shared_line)
+    string(REGEX REPLACE ".*KT_FUZZ_SHARED_SEEDS:[ ]*" "" shared_line "${shared_line}")
+    separate_arguments(shared_list UNIX_COMMAND "${shared_line}")
+    foreach(f ${shared_list})
+      list(APPEND seeds ${KT_SHARED_DATA}/${f})
+    endforeach()
+  endif()
+  if(dirs_line)
+    string(REGEX REPLACE ".*KT_FUZZ_SEED_DIRS:[ ]*" "" dirs_line "${dirs_line}")
+    separate_arguments(dirs_list UNIX_COMMAND "${dirs_line}")
+    foreach(d ${dirs_list})
+      list(APPEND seeds ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_seeds/${d})
+    endforeach()
+  endif()
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_regressions/${unit})
+    list(APPEND seeds ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_regressions/${unit})
+  endif()
+  set(max_len 4096)
+  if(len_line)
+    string(REGEX REPLACE ".*KT_FUZZ_MAX_LEN:[ ]*([0-9]+).*" "\\1" max_len "${len_line}")
+  endif()
+  if(NOT seeds)
+    message(FATAL_ERROR "${src}: no seeds (KT_FUZZ_SHARED_SEEDS or KT_FUZZ_SEED_DIRS)")
+  endif()
+  if(KT_FUZZ)
+    set(name fuzz_${module}_${unit})
+    add_executable(${name} ${src})
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    set(corpus ${CMAKE_CURRENT_BINARY_DIR}/fuzz_corpus/${unit})
+    file(MAKE_DIRECTORY ${corpus})
+    # libFuzzer takes folders only: single seed files go into a folder of their own in
+    # the build tree (the shared data itself is read-only and stays where it is).
+    set(seed_dirs "")
+    set(seed_files_dir ${CMAKE_CURRENT_BINARY_DIR}/fuzz_seed_files/${unit})
+    foreach(seed ${seeds})
+      if(IS_DIRECTORY ${seed})
+        list(APPEND seed_dirs ${seed})
+      else()
+        file(COPY ${seed} DESTINATION ${seed_files_dir})
+        list(APPEND seed_dirs ${seed_files_dir})
+      endif()
+    endforeach()
+    list(REMOVE_DUPLICATES seed_dirs)
+    add_test(NAME fuzz/${module}/${unit}
+             COMMAND ${name} -max_total_time=${KT_FUZZ_SECONDS} -max_len=${max_len} -timeout=10
+                     -rss_limit_mb=2048 -print_final_stats=1
+                     -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_crash_${unit}- ${corpus} ${seed_dirs})
+    set_tests_properties(fuzz/${module}/${unit} PROPERTIES LABELS "fuzz;${module}"
+                         TIMEOUT 600)
+  else()
+    set(name fuzz_replay_${module}_${unit})
+    add_executable(${name} ${src} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_replay.c)
+    add_test(NAME ${module}/fuzz_${unit}
+             COMMAND ${name} -n ${KT_FUZZ_REPLAY_MUTANTS} -l ${max_len} ${seeds})
+    set_tests_properties(${module}/fuzz_${unit} PROPERTIES LABELS "unit;${module};fuzz_replay" TIMEOUT 600)
+  endif()
+  kt_project_target(${name})
+  target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L KT_SHARED_DATA="${KT_SHARED_DATA}")
+  target_link_libraries(${name} PRIVATE kt_retarget kt_datasets kt_capture kt_solver kt_core m)
 endforeach()

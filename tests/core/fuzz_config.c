@@ -1,9 +1,9 @@
-/* libFuzzer harness for the configuration loader (jansson parse + position index +
- * getters over whatever tree comes out). Not part of the ctest build; run with
- *
- *   clang -std=c11 -D_POSIX_C_SOURCE=200809L -I. -g -O1 -fsanitize=fuzzer,address,undefined \
- *         tests/core/fuzz_config.c core/[a-z]*.c -ljansson -lpthread -lm -o fuzz_config
- *   ./fuzz_config -max_total_time=60
+/* tests/core/fuzz_config.c: libFuzzer harness for the configuration loader (jansson parse +
+ * position index + getters over whatever tree comes out); tests/CMakeLists.txt builds it
+ * with -fsanitize=fuzzer under clang, and with tests/fuzz_replay.c everywhere. Seeds: the
+ * JSON files in tests/fuzz_seeds/json.
+ * KT_FUZZ_SEED_DIRS: json
+ * KT_FUZZ_MAX_LEN: 4096
  */
 #include "core/config.h"
 

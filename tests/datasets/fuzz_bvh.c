@@ -1,11 +1,8 @@
-/* libFuzzer harness for the BVH reader, and the writer over whatever clip it accepts.
- * Not part of the ctest build (test_bvh.c runs a fixed-seed mutation pass instead);
- * run with
- *
- *   clang -std=c11 -D_POSIX_C_SOURCE=200809L -I. -g -O1 -fsanitize=fuzzer,address,undefined \
- *         tests/datasets/fuzz_bvh.c datasets/bvh.c datasets/bvh_write.c datasets/euler.c \
- *         datasets/text_reader.c solver/[a-z]*.c core/[a-z]*.c -ljansson -lpthread -lm -o fuzz_bvh
- *   ./fuzz_bvh -max_total_time=60
+/* tests/datasets/fuzz_bvh.c: libFuzzer harness for the BVH reader, and the writer over
+ * whatever clip it accepts (tests/CMakeLists.txt builds it with -fsanitize=fuzzer under
+ * clang, and with tests/fuzz_replay.c everywhere).
+ * KT_FUZZ_SHARED_SEEDS: bvh/01_01.bvh bvh/131_01.bvh bvh/131_03.bvh
+ * KT_FUZZ_MAX_LEN: 8192
  */
 #include <stdint.h>
 #include <stdio.h>
