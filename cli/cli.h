@@ -33,5 +33,7 @@ int kt_cli_common_flag(const char *arg);
 
 /* The subcommands: each gets argv[0] = its name. */
 int kt_cmd_demo(int argc, char **argv);
+int kt_cmd_convert(int argc, char **argv);
+int kt_cmd_inspect(int argc, char **argv);
 
 #endif
