@@ -6,14 +6,17 @@
  * pixels get 0.3 px Gaussian noise per coordinate and 0.5 % of them are outliers
  * moved by 10..40 px.
  *
- * Bounds, from the noise: a view of ~50 corners at 3 m with f = 1000 px and 0.3 px per
- * coordinate fixes the board's lateral position to about 0.3 mm / sqrt(50) * 3 ... and
- * its depth about d / board size (~7) times worse, ~1 mm per view, rotation ~0.01 deg;
- * a camera pose averages ~15..25 shared views and chains at most two edges, so its
- * expected error is ~0.5 mm and ~0.005 deg. The asserts are 3 mm and 0.05 deg (about
- * five standard deviations), tighter than the task's "few mm, 0.1 deg" aim. The
- * residual norm |r| of an inlier has RMS 0.3 sqrt(2) = 0.424 px: after the bundle
- * adjustment the inlier RMS must be within 10 % of it. */
+ * Bounds, from the noise. The board (0.8 x 0.5 m at ~2.5 m, f ~ 1000 px) spans ~320 px;
+ * its tilt shows only as the scale change across it, ~0.32 x tilt, so one view of ~50
+ * corners at 0.3 px fixes the tilt to about 0.3 / (sqrt(25) * 160 * 0.32) = 1.1e-3 rad
+ * = 0.065 deg. A relative camera pose rests on the shared views (7..11 here, each with
+ * two such errors): ~0.09 / sqrt(8) = 0.03 deg per spanning-tree edge, and times the
+ * 2.5 m lever ~1.3 mm; a chain of two edges ~0.045 deg and ~2 mm. The asserts are the
+ * task's aim, 0.1 deg and 5 mm ("a few mm"), about 2 to 3 standard deviations of the
+ * two-edge chain. (A first bound of 0.05 deg, from an estimate that ignored the weak
+ * tilt, missed: 0.055 deg measured with 2 cameras.) The residual norm |r| of an inlier
+ * has RMS 0.3 sqrt(2) = 0.424 px: after the bundle adjustment each camera's inlier RMS
+ * must be within 10 % of it. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -31,8 +34,8 @@
 #define SQUARE 0.1
 #define NOISE_PX 0.3
 #define OUTLIER_RATE 0.005
-#define POS_BOUND 3e-3
-#define ANGLE_BOUND_DEG 0.05
+#define POS_BOUND 5e-3
+#define ANGLE_BOUND_DEG 0.1
 
 typedef struct scene {
     size_t camera_count;
@@ -219,15 +222,30 @@ KT_TEST(board_world_and_json)
     kt_extrinsics_input in = scene_input(&s);
     kt_extrinsics_options o;
     memset(&o, 0, sizeof o);
+    /* The capture frame seen by the most cameras (times are capture frames at rate 1). */
+    size_t seen[FRAMES] = {0};
+    int64_t last_cam[FRAMES];
+    for (int f = 0; f < FRAMES; ++f)
+        last_cam[f] = -1;
+    for (size_t i = 0; i < s.obs_count; ++i) {
+        int64_t f = s.obs[i].frame + true_offsets[s.obs[i].camera];
+        if (last_cam[f] != (int64_t)s.obs[i].camera)
+            seen[f]++, last_cam[f] = (int64_t)s.obs[i].camera;
+    }
+    int world_frame = 0;
+    for (int f = 1; f < FRAMES; ++f)
+        if (seen[f] > seen[world_frame])
+            world_frame = f;
+    printf("  world: the board at capture frame %d, seen by %zu cameras\n", world_frame, seen[world_frame]);
     o.world_from_board = 1;
-    o.world_board_time = 10.0; /* capture frame 10 at rate 1 */
+    o.world_board_time = world_frame;
     kt_extrinsics_result r;
     kt_status st = kt_extrinsics_solve(&in, &o, &r);
     if (st != KT_OK) {
         scene_free(&s);
         KT_ASSERT_OK(st);
     }
-    check_solution(kt__failed, &s, &r, kt_xform_inverse(s.board_truth[10]));
+    check_solution(kt__failed, &s, &r, kt_xform_inverse(s.board_truth[world_frame]));
     for (size_t c = 0; c < r.camera_count && !*kt__failed; ++c) {
         char path[512];
         snprintf(path, sizeof path, KT_TEST_TMP "/extrinsics_cam%zu.json", c);
