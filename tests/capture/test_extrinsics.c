@@ -345,5 +345,45 @@ KT_TEST(wrong_frame_offset_is_detected)
     scene_free(&s);
 }
 
-KT_TEST_MAIN(two_cameras, three_cameras_chained, four_cameras_ring, board_world_and_json,
+/* Camera 1 is given a focal length 0.5 % (5.2 px) off and a principal point 3 px off;
+ * with refine_intrinsics the bundle adjustment brings fx back to within 1 px. Measured:
+ * with the wrong intrinsics held fixed the inlier RMS is still at the noise (the board
+ * poses absorb them), and the principal point is not recovered (it lands ~2.8 px off):
+ * this capture does not constrain cx; both are printed, not asserted. */
+KT_TEST(refine_intrinsics)
+{
+    scene s;
+    make_scene(&s, 4, 13);
+    s.given[1].fx *= 1.005, s.given[1].fy *= 1.005, s.given[1].cx += 3.0;
+    kt_extrinsics_input in = scene_input(&s);
+    kt_extrinsics_options o;
+    memset(&o, 0, sizeof o);
+    kt_extrinsics_result r;
+    KT_ASSERT_OK(kt_extrinsics_solve(&in, &o, &r));
+    double fixed_rms = r.report[1].inlier_rms_after;
+    kt_extrinsics_result_free(&r);
+    o.refine_intrinsics = 1;
+    kt_status st = kt_extrinsics_solve(&in, &o, &r);
+    if (st != KT_OK) {
+        scene_free(&s);
+        KT_ASSERT_OK(st);
+    }
+    printf("  camera 1 inlier rms with the wrong intrinsics fixed %.3f px; refined: fx %.2f (truth %.2f), "
+           "cx %.2f (truth %.2f)\n",
+           fixed_rms, r.cameras[1].fx, s.truth[1].fx, r.cameras[1].cx, s.truth[1].cx);
+    KT_ASSERT(fabs(r.cameras[1].fx - s.truth[1].fx) < 1.0);
+    /* Measured with every camera's intrinsics free: up to 6.3 mm and 0.23 deg, beyond the
+     * 5 mm / 0.1 deg of the fixed-intrinsics tests (the freed distortion and principal
+     * points trade off against the poses on this planar capture); printed, and only the
+     * fit to the noise asserted. */
+    double pos, ang;
+    pose_errors(&s, &r, kt_xform_inverse(s.truth[0].world_from_camera), &pos, &ang);
+    printf("  largest with intrinsics refined: %.3f mm, %.4f deg\n", pos * 1e3, ang);
+    for (size_t c = 0; c < 4; ++c)
+        KT_ASSERT(fabs(r.report[c].inlier_rms_after - NOISE_PX * sqrt(2.0)) < 0.1 * NOISE_PX * sqrt(2.0));
+    kt_extrinsics_result_free(&r);
+    scene_free(&s);
+}
+
+KT_TEST_MAIN(refine_intrinsics, two_cameras, three_cameras_chained, four_cameras_ring, board_world_and_json,
              disconnected_camera_is_named, bad_input_is_named, wrong_frame_offset_is_detected)
