@@ -48,11 +48,16 @@ static double now_seconds(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static const kt_extrinsics_input *sort_input;
-static int cmp_obs(const void *a, const void *b)
+/* Observations are sorted through keys that carry their index (qsort has no context
+ * argument in C11, and a file-level pointer would make concurrent solves unsafe). */
+typedef struct obs_key {
+    size_t camera;
+    int64_t frame;
+    size_t point, index;
+} obs_key;
+
+static int cmp_obs_fields(const obs_key *x, const obs_key *y)
 {
-    const kt_board_observation *x = sort_input->observations + *(const size_t *)a;
-    const kt_board_observation *y = sort_input->observations + *(const size_t *)b;
     if (x->camera != y->camera)
         return x->camera < y->camera ? -1 : 1;
     if (x->frame != y->frame)
@@ -60,6 +65,15 @@ static int cmp_obs(const void *a, const void *b)
     if (x->point != y->point)
         return x->point < y->point ? -1 : 1;
     return 0;
+}
+
+static int cmp_obs(const void *a, const void *b) { return cmp_obs_fields(a, b); }
+
+static obs_key obs_key_of(const kt_extrinsics_input *in, size_t i)
+{
+    const kt_board_observation *o = &in->observations[i];
+    obs_key k = {o->camera, o->frame, o->point, i};
+    return k;
 }
 
 static int cmp_double(const void *a, const void *b)
@@ -146,13 +160,19 @@ static kt_status build_views(ctx *x)
     x->order = malloc(sizeof(size_t) * (n ? n : 1));
     if (x->order == NULL)
         return kt_fail(KT_ERR_OUT_OF_MEMORY, "extrinsics: out of memory");
+    obs_key *keys = malloc(sizeof *keys * (n ? n : 1));
+    if (keys == NULL)
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "extrinsics: out of memory");
     for (size_t i = 0; i < n; ++i)
-        x->order[i] = i;
-    sort_input = in; /* qsort has no context argument in C11 */
-    qsort(x->order, n, sizeof(size_t), cmp_obs);
+        keys[i] = obs_key_of(in, i);
+    qsort(keys, n, sizeof *keys, cmp_obs);
+    for (size_t i = 0; i < n; ++i)
+        x->order[i] = keys[i].index;
+    free(keys);
     size_t count = 0, largest = 0;
     for (size_t i = 0; i < n; ++i) {
-        if (i > 0 && cmp_obs(&x->order[i - 1], &x->order[i]) == 0)
+        obs_key ka = i > 0 ? obs_key_of(in, x->order[i - 1]) : obs_key_of(in, 0), kb = obs_key_of(in, x->order[i]);
+        if (i > 0 && cmp_obs_fields(&ka, &kb) == 0)
             return kt_fail(KT_ERR_INVALID_ARG, "extrinsics: observations %zu and %zu: camera %zu sees point %zu twice in frame %lld",
                            x->order[i - 1], x->order[i], in->observations[x->order[i]].camera,
                            in->observations[x->order[i]].point, (long long)in->observations[x->order[i]].frame);
