@@ -8,6 +8,7 @@
 #include <tiny_gltf.h>
 
 #include "core/status.h"
+#include "datasets/gltf_write.h"
 
 namespace kt_gltf_internal {
 
@@ -27,6 +28,11 @@ kt_status parse(const char *name, const unsigned char *data, size_t size, const 
                 tinygltf::Model *model);
 // Reads and parses a file; KT_ERR_PARSE naming it when it cannot be read.
 kt_status load_file(const char *path, tinygltf::Model *model);
+
+// Appends the clips to `model` (already checked with kt_gltf_animation_check): key times
+// and values as new bufferViews without target in buffers[0] (4-byte aligned), one input
+// accessor per clip with min/max, rotations renormalised in float.
+void append_animations(tinygltf::Model &model, const kt_gltf_animation *anims, size_t count);
 
 } // namespace kt_gltf_internal
 

@@ -14,6 +14,7 @@
 #include <tiny_gltf.h>
 
 #include "core/atomic_file.h"
+#include "datasets/gltf_internal.hh"
 
 namespace {
 
@@ -231,11 +232,19 @@ kt_status check_all(const kt_gltf_document *doc, std::vector<double> &world, std
 {
     if (!doc)
         return kt_fail(KT_ERR_INVALID_ARG, "gltf: document is NULL");
-    if (doc->animation_count != 0)
-        return kt_fail(KT_ERR_UNSUPPORTED, "gltf: animations are not written yet (%zu given)", doc->animation_count);
     kt_status st = check_nodes(doc->nodes, doc->node_count);
     if (st != KT_OK)
         return st;
+    if (doc->animation_count && !doc->animations)
+        return kt_fail(KT_ERR_INVALID_ARG, "gltf: %zu animations but no array", doc->animation_count);
+    // The mesh node follows the document's nodes; clips may not target it.
+    for (size_t a = 0; a < doc->animation_count; ++a) {
+        if ((st = kt_gltf_animation_check(&doc->animations[a], doc->node_count)) != KT_OK)
+            return st;
+        for (size_t b = 0; b < a; ++b)
+            if (std::strcmp(doc->animations[a].name, doc->animations[b].name) == 0)
+                return kt_fail(KT_ERR_INVALID_ARG, "gltf: animation name '%s' is used twice", doc->animations[a].name);
+    }
     world.assign(doc->node_count * 16, 0.0);
     world_transforms(doc->nodes, doc->node_count, world.data());
     if ((st = check_skin(*doc, world, ibm)) != KT_OK)
@@ -396,9 +405,7 @@ void build_model(const kt_gltf_document &doc, const std::vector<double> &ibm, ti
         mat.pbrMetallicRoughness.roughnessFactor = mt.roughness;
         model.materials.push_back(mat);
     }
-    // Extension point: animations (kt_gltf_document.animations) become
-    // model.animations here, their key times and values as further bufferViews with
-    // no target, appended after the ones above.
+    kt_gltf_internal::append_animations(model, doc.animations, doc.animation_count);
 
     std::vector<unsigned char> &buf = model.buffers[0].data;
     while (buf.size() % 4 != 0)

@@ -16,8 +16,8 @@
  * would reject: finite values, unit-length normals and rotations (within 1e-3; they
  * are renormalised in float), weights >= 0 summing to 1 (within 1e-3; renormalised
  * in float), joint indices inside the skin, parents before children, in-range indices,
- * and inverse bind matrices consistent with the joints' rest world transforms
- * (IBM * world = identity within 1e-4). The file is built in memory and written with
+ * inverse bind matrices consistent with the joints' rest world transforms
+ * (IBM * world = identity within 1e-4), and animations as kt_gltf_animation_check. The file is built in memory and written with
  * core/atomic_file.h, so it appears complete or not at all.
  */
 #ifndef KT_DATASETS_GLTF_WRITE_H
@@ -82,10 +82,33 @@ typedef struct kt_gltf_material {
     float roughness;       /* [0, 1] */
 } kt_gltf_material;
 
-/* Extension point: animation clips (one glTF animation each, LINEAR samplers), to be
- * defined with the retarget export (DESIGN.md, pipeline step 4). Until then
- * animation_count must be 0. */
-typedef struct kt_gltf_animation kt_gltf_animation;
+/* Animation clips: one glTF animation each, LINEAR samplers, all channels of a clip
+ * sharing its key times (one input accessor, with the min/max the spec requires). */
+typedef enum kt_gltf_path {
+    KT_GLTF_TRANSLATION = 0, /* values: 3 floats per key */
+    KT_GLTF_ROTATION,        /* values: 4 floats per key (x y z w), unit length */
+    KT_GLTF_SCALE            /* values: 3 floats per key */
+} kt_gltf_path;
+
+typedef struct kt_gltf_channel {
+    size_t node;         /* target node index */
+    kt_gltf_path path;
+    const float *values; /* [key_count * 3 or 4] */
+} kt_gltf_channel;
+
+typedef struct kt_gltf_animation {
+    const char *name;   /* required; names must be unique in the file */
+    const float *times; /* [key_count] seconds, the first 0, strictly increasing */
+    size_t key_count;   /* >= 1 */
+    const kt_gltf_channel *channels;
+    size_t channel_count; /* >= 1; at most one channel per (node, path) */
+} kt_gltf_animation;
+
+/* Checks one clip against `node_count` nodes: the rules above, finite values, unit
+ * rotations (within 1e-3; written renormalised) and, so that LINEAR slerp takes the short
+ * way, consecutive rotation keys on one hemisphere (dot >= 0). KT_ERR_INVALID_ARG naming
+ * the clip, channel and key. */
+kt_status kt_gltf_animation_check(const kt_gltf_animation *anim, size_t node_count);
 
 /* Everything one file holds. All arrays are borrowed for the call. */
 typedef struct kt_gltf_document {
@@ -95,8 +118,8 @@ typedef struct kt_gltf_document {
     kt_gltf_mesh mesh;
     const kt_gltf_material *materials;
     size_t material_count;
-    const kt_gltf_animation *animations; /* reserved, see above */
-    size_t animation_count;              /* must be 0: KT_ERR_UNSUPPORTED otherwise */
+    const kt_gltf_animation *animations; /* [animation_count] clips on these nodes */
+    size_t animation_count;
     const char *generator;               /* asset.generator; NULL: "kinetag" */
 } kt_gltf_document;
 
@@ -115,7 +138,7 @@ kt_status kt_gltf_node_world(const kt_gltf_node *nodes, size_t node_count, doubl
 kt_status kt_gltf_document_check(const kt_gltf_document *doc);
 
 /* Checks and writes `doc` to `path` atomically. Errors: KT_ERR_INVALID_ARG (bad data,
- * naming the item), KT_ERR_UNSUPPORTED (animations), KT_ERR_IO (the folder is missing
+ * naming the item), KT_ERR_IO (the folder is missing
  * or not writable; no file is left behind and an existing file is kept),
  * KT_ERR_OUT_OF_MEMORY, KT_ERR_DEPENDENCY (tinygltf failed to serialise). */
 kt_status kt_gltf_write(const kt_gltf_document *doc, const char *path, kt_gltf_format format);
