@@ -309,8 +309,8 @@ KT_TEST(writing_twice_replaces_atomically)
     /* a failing write (bad data) keeps the previous file intact */
     kt_gltf_document d;
     KT_ASSERT_OK(kt_character_document(s, &d));
-    d.animation_count = 1;
-    KT_ASSERT_STATUS(KT_ERR_UNSUPPORTED, kt_gltf_write(&d, path, KT_GLTF_GLB));
+    d.animation_count = 1; /* and no clip array: bad data */
+    KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_gltf_write(&d, path, KT_GLTF_GLB));
     char *c2 = NULL;
     size_t nc = 0;
     KT_ASSERT_OK(kt_file_read_all(path, &c2, &nc));
