@@ -93,6 +93,22 @@ void kt_gltf_character_destroy(kt_gltf_character *c);
 /* Prints joints, skins, animations and counts for `kinetag inspect`. */
 void kt_gltf_character_print(const kt_gltf_character *c, FILE *f);
 
+/* A node's local transform. */
+typedef struct kt_gltf_trs {
+    kt_vec3 t;
+    kt_quat q;
+    kt_vec3 s;
+} kt_gltf_trs;
+
+/* Every node's local TRS of `path` at `time` seconds of the animation called `animation`
+ * (or "animation<i>" for an unnamed one): animated paths interpolated as their samplers
+ * say (LINEAR: lerp and slerp; STEP), the rest from the node itself; times outside the
+ * keys clamp. out[node_count] must match the file's node count. Errors: as kt_gltf_read;
+ * KT_ERR_NOT_FOUND for an unknown animation; KT_ERR_UNSUPPORTED for CUBICSPLINE samplers
+ * or non-float outputs. For tests and inspect. */
+kt_status kt_gltf_sample_nodes(const char *path, const char *animation, double time, kt_gltf_trs *out,
+                               size_t node_count);
+
 #ifdef __cplusplus
 }
 #endif
