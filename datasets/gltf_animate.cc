@@ -226,6 +226,27 @@ extern "C" kt_status kt_gltf_animate(const char *src, const kt_gltf_animation *a
                 return kt_fail(KT_ERR_INVALID_ARG, "%s: animation name '%s' is used twice (clip names must be unique)",
                                src, anims[a].name);
         }
+        // glTF forbids animating a node given by a matrix: such nodes are rewritten as the
+        // equivalent TRS (shear or mirroring cannot be, and is refused).
+        for (size_t a = 0; a < anim_count; ++a)
+            for (size_t c = 0; c < anims[a].channel_count; ++c) {
+                const size_t n = anims[a].channels[c].node;
+                tinygltf::Node &nd = model.nodes[n];
+                if (nd.matrix.size() != 16)
+                    continue;
+                kt_gltf_internal::Mat4 mat;
+                for (int k = 0; k < 16; ++k)
+                    mat.m[k] = nd.matrix[(size_t)k];
+                kt_xform x;
+                kt_vec3 s;
+                st = kt_gltf_internal::decompose_matrix(src, n, nd.name, mat, &x, &s);
+                if (st != KT_OK)
+                    return st;
+                nd.matrix.clear();
+                nd.translation = {x.t.x, x.t.y, x.t.z};
+                nd.rotation = {x.q.x, x.q.y, x.q.z, x.q.w};
+                nd.scale = {s.x, s.y, s.z};
+            }
         // Every buffer is in memory now; writing embeds them (GLB: buffer 0 in the BIN chunk).
         for (tinygltf::Buffer &b : model.buffers)
             b.uri.clear();

@@ -9,6 +9,7 @@
 
 #include "core/status.h"
 #include "datasets/gltf_write.h"
+#include "solver/math.h"
 
 namespace kt_gltf_internal {
 
@@ -21,6 +22,10 @@ struct Mat4 {
 // detail not naming the node; the caller adds it) for malformed or mirroring transforms.
 kt_status node_local(const tinygltf::Node &n, Mat4 *out);
 Mat4 mul(const Mat4 &a, const Mat4 &b);
+// Splits an affine matrix into a rigid frame and a positive per-axis scale; KT_ERR_UNSUPPORTED
+// naming `name` and the node for shear, negative scale or a projective last row.
+kt_status decompose_matrix(const char *name, size_t node, const std::string &node_name, const Mat4 &m,
+                           kt_xform *rigid, kt_vec3 *scale);
 
 // Parses glTF or GLB bytes (by the magic) without decoding images (their bytes stay in
 // the model as they were); KT_ERR_PARSE with tinygltf's error text.

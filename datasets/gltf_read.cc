@@ -467,6 +467,12 @@ kt_status load(const char *name, const unsigned char *data, size_t size, const s
 
 namespace kt_gltf_internal {
 
+kt_status decompose_matrix(const char *name, size_t node, const std::string &node_name, const Mat4 &m,
+                           kt_xform *rigid, kt_vec3 *scale)
+{
+    return decompose(name, node, node_name, m, rigid, scale);
+}
+
 kt_status node_local(const tinygltf::Node &n, Mat4 *out)
 {
     if (n.matrix.size() == 16) {
