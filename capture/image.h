@@ -1,4 +1,4 @@
-/* capture/image.h: an 8-bit grayscale image, and reading one from a file.
+/* capture/image.h: an 8-bit grayscale image, and reading one from a file; PNG thumbnails.
  *
  * Pixel (x, y) is buf[y * stride + x]; rows are top to bottom, x along columns. The image
  * owns its buffer. kt_image_read_gray is the OpenCV shim (capture/image_cv.cc); everything
@@ -45,6 +45,14 @@ kt_status kt_image_validate(const kt_image *img);
  * decode), KT_ERR_OUT_OF_MEMORY, KT_ERR_DEPENDENCY (any other OpenCV exception). The caller
  * owns *out; untouched on failure. */
 kt_status kt_image_read_gray(const char *path, kt_image **out);
+
+/* Reads any image OpenCV decodes in colour, shrinks it (cv::INTER_AREA, aspect kept) so
+ * neither side exceeds max_side (never enlarges; max_side <= 0 keeps the size), and encodes
+ * it as PNG in memory (for thumbnails embedded in the HTML report). *png (malloc'd, the
+ * caller frees it) gets *size bytes; width and height (either may be NULL) get the
+ * thumbnail's size. Errors as kt_image_read_gray; outputs untouched on failure. */
+kt_status kt_image_thumbnail_png(const char *path, int max_side, uint8_t **png, size_t *size, int *width,
+                                 int *height);
 
 #ifdef __cplusplus
 }

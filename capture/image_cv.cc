@@ -1,14 +1,17 @@
-// capture/image_cv.cc: kt_image_read_gray over OpenCV's imgcodecs. Every entry point
+// capture/image_cv.cc: kt_image_read_gray and kt_image_thumbnail_png over OpenCV's imgcodecs. Every entry point
 // catches all exceptions; OpenCV types never leave this file.
 #include "capture/image.h"
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <new>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <vector>
 
 namespace {
 
@@ -68,5 +71,57 @@ extern "C" kt_status kt_image_read_gray(const char *path, kt_image **out)
         return kt_fail(KT_ERR_DEPENDENCY, "%s: %s", path, e.what());
     } catch (...) {
         return kt_fail(KT_ERR_DEPENDENCY, "%s: unknown exception while decoding", path);
+    }
+}
+
+extern "C" kt_status kt_image_thumbnail_png(const char *path, int max_side, uint8_t **png, size_t *size, int *width,
+                                            int *height)
+{
+    if (!path || !png || !size)
+        return kt_fail(KT_ERR_INVALID_ARG, "kt_image_thumbnail_png: path, png or size is NULL");
+    try {
+        kt_status s = check_readable(path);
+        if (s != KT_OK)
+            return s;
+        cv::Mat m = cv::imread(path, cv::IMREAD_COLOR);
+        if (m.empty())
+            return kt_fail(KT_ERR_PARSE, "%s: not an image format OpenCV can decode", path);
+        const int side = m.cols > m.rows ? m.cols : m.rows;
+        if (max_side > 0 && side > max_side) {
+            // INTER_AREA averages the source pixels under each output pixel, the resampling
+            // OpenCV's documentation recommends for shrinking (no aliasing of thin lines).
+            const double f = (double)max_side / (double)side;
+            cv::Size to((int)(m.cols * f + 0.5), (int)(m.rows * f + 0.5));
+            if (to.width < 1)
+                to.width = 1;
+            if (to.height < 1)
+                to.height = 1;
+            cv::Mat small;
+            cv::resize(m, small, to, 0, 0, cv::INTER_AREA);
+            m = small;
+        }
+        std::vector<unsigned char> bytes;
+        if (!cv::imencode(".png", m, bytes) || bytes.empty())
+            return kt_fail(KT_ERR_DEPENDENCY, "%s: OpenCV could not encode the thumbnail as PNG", path);
+        uint8_t *buf = (uint8_t *)std::malloc(bytes.size());
+        if (!buf)
+            return kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory for a %zu-byte thumbnail", path,
+                           bytes.size());
+        std::memcpy(buf, bytes.data(), bytes.size());
+        *png = buf;
+        *size = bytes.size();
+        if (width)
+            *width = m.cols;
+        if (height)
+            *height = m.rows;
+        return KT_OK;
+    } catch (const std::bad_alloc &) {
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory while making a thumbnail", path);
+    } catch (const cv::Exception &e) {
+        return kt_fail(KT_ERR_DEPENDENCY, "%s: OpenCV: %s", path, e.what());
+    } catch (const std::exception &e) {
+        return kt_fail(KT_ERR_DEPENDENCY, "%s: %s", path, e.what());
+    } catch (...) {
+        return kt_fail(KT_ERR_DEPENDENCY, "%s: unknown exception while making a thumbnail", path);
     }
 }

@@ -12,6 +12,7 @@ packages=(
   libopencv-dev                        # capture/*_cv.cc: image reading (core, imgcodecs, imgproc)
   libapriltag-dev                      # capture/detect.c: the AprilTag 3 detector
   libtinygltf-dev nlohmann-json3-dev libstb-dev # datasets/gltf_write.cc: glTF export
+  chromium                             # tests/cli/test_report.c: opens the HTML report headless (SwiftShader WebGL)
 )
 
 missing=()
@@ -20,7 +21,7 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
-# node and npm run the glTF-Validator; images that bring their own node keep it.
+# node and npm run the glTF-Validator and install three.js for the report; images that bring their own node keep it.
 if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
   missing+=(nodejs npm)
 fi
@@ -43,4 +44,14 @@ if [ ! -f "$validator_dir/node_modules/gltf-validator/package.json" ]; then
   (cd "$validator_dir" && npm ci --no-audit --no-fund)
 else
   echo "setup: glTF-Validator present"
+fi
+
+# three.js (npm three, pinned in package-lock.json) for the HTML report's 3D viewer
+# (cli/report_viewer.c copies it into every report), installed into its own folder.
+assets_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/cli/report_assets"
+if [ ! -f "$assets_dir/node_modules/three/package.json" ]; then
+  echo "setup: installing three.js into $assets_dir"
+  (cd "$assets_dir" && npm ci --no-audit --no-fund)
+else
+  echo "setup: three.js present"
 fi
