@@ -34,7 +34,8 @@
  * clip is loaded and frames have been drawn, the page sets
  *     document.title = "kinetag-report: viewer ready: <clip name>, <n> frames"
  * and the same text in #viewer-status (<n>: source frames, else the clip's keys at
- * frame_rate); on any failure both say "kinetag-report: viewer error: <message>".
+ * frame_rate), and #viewer-status gets data-canvas="x,y,width,height", the canvas's page
+ * rectangle in CSS pixels; on any failure both say "kinetag-report: viewer error: <message>".
  *
  * three.js is read at write time from the folder given by the environment variable
  * KINETAG_ASSETS, else the build-time KT_REPORT_ASSETS_DIR (the source tree's
