@@ -247,7 +247,7 @@ static const char *const kt__viewer_js[] = {
     "    if (box.isEmpty()) box.set(new THREE.Vector3(-1, 0, -1), new THREE.Vector3(1, 2, 1));\n",
     "    const c = box.getCenter(new THREE.Vector3()), s = box.getSize(new THREE.Vector3());\n",
     "    const r = Math.max(s.x, s.y, s.z, 1.5);\n",
-    "    camera.position.set(c.x + 1.3 * r, c.y + 0.45 * r, c.z + 0.9 * r);\n",
+    "    camera.position.set(c.x + 0.7 * r, c.y + 0.35 * r, c.z + 1.5 * r);\n",
     "    camera.lookAt(c);\n",
     "    grid.position.set(Math.round(c.x), 0, Math.round(c.z));\n",
     "    ready = true;\n",
