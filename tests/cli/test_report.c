@@ -305,6 +305,46 @@ KT_TEST(report_rejects_bad_input)
     free(after);
 }
 
+static double image_mean(const kt_image *img)
+{
+    double s = 0;
+    for (int y = 0; y < img->height; ++y)
+        for (int x = 0; x < img->width; ++x)
+            s += img->buf[(size_t)y * img->stride + (size_t)x];
+    return s / ((double)img->width * (double)img->height);
+}
+
+/* capture/image.h's thumbnail: shrunk with the aspect kept, never enlarged, the same picture. */
+KT_TEST(thumbnail_png_shrinks_keeping_aspect)
+{
+    const char *photo = KT_SHARED_DATA "/apriltag/33369213973_9d9bb4cc96_c.jpg"; /* 799 x 533 */
+    const char *out = KT_TEST_TMP "/report_thumb.png";
+    uint8_t *png = NULL;
+    size_t size = 0;
+    int w = 0, h = 0;
+    KT_ASSERT_OK(kt_image_thumbnail_png(photo, 320, &png, &size, &w, &h));
+    KT_ASSERT(w == 320 && h == 213);
+    KT_ASSERT(size > 8 && memcmp(png, "\x89PNG\r\n\x1a\n", 8) == 0);
+    KT_ASSERT_OK(kt_file_write_atomic(out, png, size));
+    free(png);
+    kt_image *small = NULL, *full = NULL;
+    KT_ASSERT_OK(kt_image_read_gray(out, &small));
+    KT_ASSERT_OK(kt_image_read_gray(photo, &full));
+    KT_ASSERT(small->width == 320 && small->height == 213);
+    /* Area resampling keeps the mean brightness. */
+    KT_ASSERT_NEAR(image_mean(small), image_mean(full), 1.0);
+    kt_image_destroy(small);
+    kt_image_destroy(full);
+    KT_ASSERT_OK(kt_image_thumbnail_png(photo, 4000, &png, &size, &w, &h));
+    KT_ASSERT(w == 799 && h == 533);
+    free(png);
+    png = NULL;
+    KT_ASSERT_STATUS(KT_ERR_IO, kt_image_thumbnail_png(KT_TEST_TMP "/no-such.png", 320, &png, &size, &w, &h));
+    KT_ASSERT_STATUS(KT_ERR_PARSE, kt_image_thumbnail_png(KT_SHARED_DATA "/apriltag/README.md", 320, &png, &size, &w, &h));
+    KT_ASSERT(png == NULL);
+    KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_image_thumbnail_png(photo, 320, NULL, &size, &w, &h));
+}
+
 /* Only a title and a summary: no viewer, so no assets are needed at all. */
 KT_TEST(report_with_only_a_summary)
 {
@@ -431,4 +471,4 @@ KT_TEST(report_opens_in_headless_chromium)
     kt_image_destroy(img);
 }
 
-KT_TEST_MAIN(report_rejects_bad_input, report_with_only_a_summary, report_opens_in_headless_chromium)
+KT_TEST_MAIN(thumbnail_png_shrinks_keeping_aspect, report_rejects_bad_input, report_with_only_a_summary, report_opens_in_headless_chromium)
