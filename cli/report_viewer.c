@@ -217,14 +217,15 @@ static const char *const kt__viewer_js[] = {
     "    for (let j = 0; j < src.joints; ++j) skel.balls.setMatrixAt(j, m4.makeTranslation(jointAt(t, j, joint)));\n",
     "    skel.balls.instanceMatrix.needsUpdate = true;\n",
     "  };\n",
-    "  let mixer = null, duration = src ? (src.frames - 1) / src.fps : 0, clipName = data.clip || (src ? 'source' : '');\n",
+    "  let mixer = null, duration = src ? (src.frames - 1) / src.fps : 0, clipName = data.clip || (src ? data.sourceName : '');\n",
     "  const fps = data.fps > 0 ? data.fps : (src ? src.fps : 30);\n",
     "  const slider = document.getElementById('viewer-time'), label = document.getElementById('viewer-frame');\n",
     "  const play = document.getElementById('viewer-play');\n",
     "  let playing = true, t = 0, last = null, drawn = 0, frames = 0, ready = false;\n",
     "  play.addEventListener('click', () => { playing = !playing; play.textContent = playing ? 'Pause' : 'Play'; last = null; });\n",
     "  slider.addEventListener('input', () => { t = Number(slider.value) / fps; playing = false; play.textContent = 'Play'; });\n",
-    "  const frame = (now) => {\n",
+    "  const frame = (now) => { try { step(now); } catch (e) { ready = false; fail(e); } };\n",
+    "  const step = (now) => {\n",
     "    if (!ready) return;\n",
     "    if (playing && last !== null && duration > 0) t = (t + (now - last) / 1000) % duration;\n",
     "    last = now;\n",
@@ -323,6 +324,8 @@ kt_status kt__report_viewer(FILE *f, const kt_report *r)
                 frames ? frames - 1 : 0);
         fputs("<script type=\"application/json\" id=\"viewer-data\">{\"clip\":", f);
         kt__json_string_write(f, r->clip_name);
+        fputs(",\"sourceName\":", f);
+        kt__json_string_write(f, r->source.name ? r->source.name : "source");
         fprintf(f, ",\"fps\":%.9g,\"offset\":[%s,0,0],\"source\":", kt__report_fps(r), r->glb_path ? "-1" : "0");
         if (src)
             st = kt__skeleton_json(f, src);
