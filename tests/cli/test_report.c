@@ -416,18 +416,35 @@ KT_TEST(report_opens_in_headless_chromium)
     KT_ASSERT(strstr(html, "<img width=\"320\""));
     free(html);
 
+    /* One run dumps the DOM and takes the screenshot, so both show the same moment. Once, in
+     * a full `ctest -j2` run, the virtual-time budget ran out with the page still loading
+     * (presumably the 4 MB of data: URL modules, whose fetch and compile do not hold virtual
+     * time); a page still loading (never one that reported an error) is opened again, at most
+     * three times, and every attempt is printed. */
+    const char *png = KT_TEST_TMP "/report_full.png";
     char cmd[2048], *dom = NULL;
-    snprintf(cmd, sizeof cmd, "timeout 90 '%s' " CHROMIUM_FLAGS " --dump-dom 'file://%s' 2>/dev/null", chromium_path(),
-             html_path);
-    const double c0 = now();
-    const int rc = run_capture(cmd, &dom);
-    printf("chromium --dump-dom: exit %d after %.1f s\n", rc, now() - c0);
-    KT_ASSERT(dom);
-    KT_ASSERT_MSG(rc == 0, "chromium exited with %d", rc);
-    const char *title = strstr(dom, "<title>");
-    const char *end = title ? strstr(title, "</title>") : NULL;
-    KT_ASSERT(title && end);
-    printf("page title: %.*s\n", (int)(end - title - 7), title + 7);
+    snprintf(cmd, sizeof cmd, "timeout 90 '%s' " CHROMIUM_FLAGS " --screenshot='%s' --dump-dom 'file://%s' 2>/dev/null",
+             chromium_path(), png, html_path);
+    const char *title = NULL, *end = NULL;
+    for (int attempt = 1; attempt <= 3; ++attempt) {
+        free(dom);
+        dom = NULL;
+        unlink(png);
+        const double c0 = now();
+        const int rc = run_capture(cmd, &dom);
+        KT_ASSERT(dom);
+        title = strstr(dom, "<title>");
+        end = title ? strstr(title, "</title>") : NULL;
+        KT_ASSERT(title && end);
+        const char *st_el = strstr(dom, "id=\"viewer-status\"");
+        const char *st_text = st_el ? strchr(st_el, '>') : NULL;
+        const char *st_end = st_text ? strchr(st_text, '<') : NULL;
+        printf("chromium attempt %d: exit %d after %.1f s; title '%.*s'; status '%.*s'\n", attempt, rc, now() - c0,
+               (int)(end - title - 7), title + 7, st_end ? (int)(st_end - st_text - 1) : 0, st_text ? st_text + 1 : "");
+        KT_ASSERT_MSG(rc == 0, "chromium exited with %d", rc);
+        if (!st_text || strncmp(st_text + 1, "kinetag-report: viewer loading", 30) != 0)
+            break;
+    }
     KT_ASSERT_MSG(strstr(title, "kinetag-report: viewer ready: walk, 61 frames") == title + 7,
                   "the viewer did not report the clip loaded: %.*s", (int)(end - title - 7), title + 7);
     /* The status element says the same, with no error. */
@@ -453,14 +470,6 @@ KT_TEST(report_opens_in_headless_chromium)
     KT_ASSERT(cw > 100 && ch > 100);
     free(dom);
 
-    const char *png = KT_TEST_TMP "/report_full.png";
-    unlink(png);
-    char *log = NULL;
-    snprintf(cmd, sizeof cmd, "timeout 90 '%s' " CHROMIUM_FLAGS " --screenshot='%s' 'file://%s' 2>&1",
-             chromium_path(), png, html_path);
-    const int rs = run_capture(cmd, &log);
-    free(log);
-    KT_ASSERT_MSG(rs == 0, "chromium --screenshot exited with %d", rs);
     kt_image *img = NULL;
     KT_ASSERT_OK(kt_image_read_gray(png, &img));
     KT_ASSERT(cy < img->height);
