@@ -254,6 +254,29 @@ KT_TEST(truncated_everywhere_is_parse_error)
     }
 }
 
+/* A fixed-seed mutation pass (the libFuzzer harness is tests/datasets/fuzz_tracks_file.c):
+ * every mutant reads or fails with KT_ERR_PARSE, never anything else. */
+KT_TEST(mutations_parse_or_fail_cleanly)
+{
+    kt_rng rng = kt_rng_make(99);
+    const char alphabet[] = "0123456789 .-+eE\nnaif\t";
+    size_t n = strlen(good), ok = 0;
+    for (int iter = 0; iter < 20000; ++iter) {
+        char buf[sizeof good];
+        memcpy(buf, good, n);
+        int edits = 1 + (int)(kt_rng_next(&rng) % 3);
+        for (int e = 0; e < edits; ++e)
+            buf[kt_rng_next(&rng) % n] = alphabet[kt_rng_next(&rng) % (sizeof alphabet - 1)];
+        kt_marker_tracks *t = NULL;
+        kt_status st = kt_tracks_sidecar_read_string("mut.tracks", buf, n, &t);
+        KT_ASSERT_MSG(st == KT_OK || st == KT_ERR_PARSE, "iteration %d: %s", iter, kt_status_name(st));
+        ok += st == KT_OK;
+        kt_marker_tracks_destroy(t);
+    }
+    printf("mutations: %zu of 20000 still read\n", ok);
+    KT_ASSERT(ok < 20000);
+}
+
 KT_TEST(failed_write_leaves_file_intact)
 {
     kt_marker_tracks *t = make_tracks(3, 10, 4);
@@ -294,5 +317,5 @@ KT_TEST(io_errors)
 }
 
 KT_TEST_MAIN(round_trip_exact, round_trip_empty_and_through_kt_tracks_read, trc_written_reads_back,
-             reads_handwritten_file, bad_inputs_name_the_line, truncated_everywhere_is_parse_error,
+             reads_handwritten_file, bad_inputs_name_the_line, truncated_everywhere_is_parse_error, mutations_parse_or_fail_cleanly,
              failed_write_leaves_file_intact, io_errors)
