@@ -6,8 +6,9 @@
  * "Discrete-Time Signal Processing", 7.1.2). Running it forward and backward gives
  * |H|^2 with zero phase (Gustafsson, "Determining the initial states in forward-backward
  * filtering", IEEE TSP 1996, the method behind filtfilt): -6 dB at fc. This is the
- * Winter-style marker smoothing of biomechanics ("Biomechanics and Motor Control of Human
- * Movement", 2.2.4.4), whose effective cut-off the pair moves down only by the 2x in dB.
+ * marker smoothing of biomechanics (Winter, "Biomechanics and Motor Control of Human
+ * Movement", 2.2.4.4), except that Winter scales the cut-off of each pass by 1 / 0.802 so
+ * the pair is -3 dB at fc; here cutoff_hz is the -3 dB point of one pass, as in filtfilt.
  */
 #include "capture/track_filter.h"
 
