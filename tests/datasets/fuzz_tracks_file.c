@@ -1,11 +1,7 @@
-/* libFuzzer harness for the tracks sidecar reader (datasets/tracks_file.h). Not part of
- * the ctest build (test_tracks_file.c runs a fixed-seed mutation pass instead); run with
- *
- *   clang -std=c11 -D_POSIX_C_SOURCE=200809L -I. -g -O1 -fsanitize=fuzzer,address,undefined \
- *         tests/datasets/fuzz_tracks_file.c datasets/tracks_file_read.c datasets/trc.c \
- *         datasets/text_reader.c capture/tracks.c solver/[a-z]*.c core/[a-z]*.c -ljansson -lpthread -lm \
- *         -o fuzz_tracks_file
- *   ./fuzz_tracks_file -max_total_time=60
+/* tests/datasets/fuzz_tracks_file.c: libFuzzer harness for the tracks sidecar reader
+ * (datasets/tracks_file.h); tests/CMakeLists.txt builds it (docs/fuzzing.md).
+ * KT_FUZZ_SEED_DIRS: tracks
+ * KT_FUZZ_MAX_LEN: 4096
  */
 #include <stdint.h>
 
