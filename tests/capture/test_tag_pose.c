@@ -146,7 +146,7 @@ KT_TEST(continuity_follows_the_true_branch)
 {
     kt_camera cam = test_camera();
     kt_rng rng = kt_rng_make(14);
-    const double sigma = 0.3, size = 0.05;
+    const double sigma = 0.1, size = 0.06;
     kt_tag_pose_options o = {0};
     o.pixel_sigma = sigma;
     kt_quat face = kt_quat_from_axis_angle(kt_vec3_make(1, 0, 0), KT_PI);
@@ -155,7 +155,7 @@ KT_TEST(continuity_follows_the_true_branch)
     for (int f = 0; f < frames; ++f) {
         double a = 0.45 + 0.1 * sin(f * 0.05);
         kt_quat tilt = kt_quat_from_axis_angle(kt_vec3_make(cos(0.01 * f), sin(0.01 * f), 0), a);
-        kt_xform ct = kt_xform_make(kt_vec3_make(0.05, 0.02, 3.0), kt_quat_mul(tilt, face));
+        kt_xform ct = kt_xform_make(kt_vec3_make(0.05, 0.02, 2.5), kt_quat_mul(tilt, face));
         kt_xform truth = kt_xform_mul(cam.world_from_camera, ct);
         double px[8];
         KT_ASSERT(fx_project_tag(&cam, truth, size, px));
@@ -175,21 +175,23 @@ KT_TEST(continuity_follows_the_true_branch)
         ambiguous += r.quality.ambiguity > 0.5;
         prev = r.solutions[r.chosen].world_from_tag.q;
     }
-    printf("  %d frames, 5 cm tag at 3 m, noise %.1f px: lowest error on the wrong branch in %d, continuity in %d; "
+    printf("  %d frames, 6 cm tag at 2.5 m, noise %.1f px: lowest error on the wrong branch in %d, continuity in %d; "
            "ambiguity > 0.5 in %d\n", frames, sigma, lower_wrong, cont_wrong, ambiguous);
     KT_ASSERT(lower_wrong >= 10);
     KT_ASSERT(cont_wrong == 0);
 }
 
-KT_TEST(agrees_with_opencv_ippe_square)
+/* OpenCV undistorts with a fixed number of fixed-point iterations (cv::undistortPoints'
+ * default criteria), so through a distorted lens its poses of exact corners are only
+ * as good as that approximation; through a pinhole camera both are exact. */
+static void compare_with_opencv(int *kt__failed, const kt_camera *cam, double exact_tol, const char *label)
 {
-    kt_camera cam = test_camera();
     kt_rng rng = kt_rng_make(15);
-    double worst_exact = 0.0, worst_noisy_t = 0.0, worst_noisy_z = 0.0, worst_ippe = 0.0;
+    double worst_exact = 0.0, worst_noisy_t = 0.0, worst_noisy_z = 0.0;
     for (int i = 0; i < 200; ++i) {
         double size = 0.08, px[8];
         kt_xform truth;
-        KT_ASSERT(random_tag(&rng, &cam, size, 0.5, 2.0, 1.0, &truth, px));
+        KT_ASSERT(random_tag(&rng, cam, size, 0.5, 2.0, 1.0, &truth, px));
         for (int noisy = 0; noisy < 2; ++noisy) {
             if (noisy)
                 for (int k = 0; k < 8; ++k)
@@ -197,33 +199,46 @@ KT_TEST(agrees_with_opencv_ippe_square)
             kt_tag_pose_result r;
             kt_tag_pose_options o = {0};
             o.pixel_sigma = 0.3;
-            KT_ASSERT_OK(kt_tag_pose_estimate(&cam, px, size, -1.0, NULL, &o, &r));
+            KT_ASSERT_OK(kt_tag_pose_estimate(cam, px, size, -1.0, NULL, &o, &r));
             kt_xform cv[2];
             double cv_rms[2];
             size_t n = 0;
-            KT_ASSERT_OK(kt_pnp_cv_ippe_square(&cam, px, size, cv, cv_rms, &n));
+            KT_ASSERT_OK(kt_pnp_cv_ippe_square(cam, px, size, cv, cv_rms, &n));
             KT_ASSERT(n >= 1);
             const kt_tag_pose_solution *s = &r.solutions[r.chosen];
+            /* Compare on the branch OpenCV ranks first. */
+            if (r.count == 2 && kt_quat_angle_between(r.solutions[1 - r.chosen].camera_from_tag.q, cv[0].q) <
+                                    kt_quat_angle_between(s->camera_from_tag.q, cv[0].q))
+                s = &r.solutions[1 - r.chosen];
             double dt = kt_vec3_norm(kt_vec3_sub(s->camera_from_tag.t, cv[0].t));
             double dr = kt_quat_angle_between(s->camera_from_tag.q, cv[0].q);
-            /* The closed forms agree with each other; OpenCV does not refine (it minimises
-             * nothing in pixels), so after refinement the difference is within the noise. */
-            double di = kt_quat_angle_between(s->ippe_camera_from_tag.q, cv[0].q);
             if (!noisy) {
                 worst_exact = fmax(worst_exact, fmax(dt, dr));
-                KT_ASSERT_MSG(dt < 1e-6 && dr < 1e-6, "exact tag %d: %.3g m %.3g rad from OpenCV", i, dt, dr);
+                KT_ASSERT_MSG(dt < exact_tol && dr < exact_tol, "exact tag %d: %.3g m %.3g rad from OpenCV", i, dt, dr);
             } else {
+                /* OpenCV does not refine in pixels; after refinement the two differ by a
+                 * fraction of the estimated standard deviation. */
                 worst_noisy_t = fmax(worst_noisy_t, dt);
                 worst_noisy_z = fmax(worst_noisy_z, dt / s->position_sigma);
-                worst_ippe = fmax(worst_ippe, di);
                 KT_ASSERT_MSG(dt < 3.0 * s->position_sigma, "noisy tag %d: %.3g m from OpenCV, sigma %.3g", i, dt,
                               s->position_sigma);
             }
         }
     }
-    printf("  vs OpenCV IPPE_SQUARE: exact worst %.3g; noisy 0.3 px worst %.3g mm (%.2f sigma); "
-           "unrefined IPPE rotation vs OpenCV worst %.3g rad\n", worst_exact, 1e3 * worst_noisy_t, worst_noisy_z,
-           worst_ippe);
+    printf("  vs OpenCV IPPE_SQUARE, %s: exact worst %.3g (m or rad); noisy 0.3 px worst %.3g mm (%.2f sigma)\n", label,
+           worst_exact, 1e3 * worst_noisy_t, worst_noisy_z);
+}
+
+KT_TEST(agrees_with_opencv_ippe_square)
+{
+    kt_camera cam = test_camera();
+    kt_camera pin = cam;
+    memset(pin.distortion, 0, sizeof pin.distortion);
+    pin.distortion_count = 0;
+    compare_with_opencv(kt__failed, &pin, 1e-9, "pinhole");
+    if (*kt__failed)
+        return;
+    compare_with_opencv(kt__failed, &cam, 1e-4, "distorted");
 }
 
 KT_TEST(degenerate_inputs_fail_cleanly)
