@@ -210,7 +210,33 @@ kt_status kt_triangulate_point(const kt_camera *const *cams, const double *pixel
                 worst = k;
         if (!(rn[worst] > o.outlier_sigmas * o.pixel_sigma))
             break;
-        used[worst] = false;
+        /* A gross error pulls the least-squares point towards its view, so the largest
+         * residual need not be the bad view's: drop the view whose removal leaves the
+         * lowest cost instead (leave-one-out over the used views). */
+        size_t drop = view_count;
+        double drop_cost = INFINITY;
+        for (size_t k = 0; k < view_count; ++k) {
+            if (!used[k])
+                continue;
+            used[k] = false;
+            kt_vec3 y;
+            double hy[9];
+            int iy;
+            bool ok = kt__linear(cams, rays, used, view_count, &y);
+            for (size_t j = 0; j < view_count && ok; ++j)
+                ok = !used[j] || kt_camera_to_camera(cams[j], y).z > 0.0;
+            if (ok && kt__refine_point(cams, pixels, used, view_count, o.max_iterations, &y, hy, &iy)) {
+                double c = kt__point_cost(cams, pixels, used, view_count, y, NULL, NULL, NULL);
+                if (c >= 0.0 && c < drop_cost) {
+                    drop_cost = c;
+                    drop = k;
+                }
+            }
+            used[k] = true;
+        }
+        if (drop == view_count)
+            break;
+        used[drop] = false;
         --nused;
     }
     double inv[9];

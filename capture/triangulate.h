@@ -5,8 +5,9 @@
  * section 12.2: each view's undistorted ray gives two linear equations x' (R X)_z - (R X)_x
  * = 0 in the world point; solved by the 3x3 normal equations) followed by Gauss-Newton with
  * Levenberg damping on the pixel reprojection errors through the distortion model. With
- * >= 3 views the view with the largest residual is dropped while it exceeds the outlier
- * threshold and >= 3 views remain before dropping (so at least 2 stay), re-solving each time.
+ * >= 3 views, while the largest view residual exceeds the outlier threshold, the view whose
+ * removal leaves the lowest cost is dropped (leave-one-out), as long as >= 3 views remain
+ * before dropping (so at least 2 stay).
  *
  * Tag: LM over world_from_tag on all 8 N corner residuals (capture/tag_pose_internal.h),
  * started from the single-view IPPE solution (capture/tag_pose.h, both branches of every view)
