@@ -240,10 +240,9 @@ void kt_tag_pose_choose(kt_tag_pose_result *res, const kt_quat *previous_world_q
     kt__quality(res, &o);
 }
 
-static void kt__world_covariance(const kt_camera *cam, kt_tag_pose_solution *s)
+/* The refinement works in world axes already; only the sigmas are derived here. */
+static void kt__sigmas(kt_tag_pose_solution *s)
 {
-    /* The refinement works in world axes already; only the sigmas are derived here. */
-    (void)cam;
     s->rotation_sigma = sqrt(fmax(s->covariance[0] + s->covariance[7] + s->covariance[14], 0.0));
     s->position_sigma = sqrt(fmax(s->covariance[21] + s->covariance[28] + s->covariance[35], 0.0));
 }
@@ -317,7 +316,7 @@ kt_status kt_tag_pose_estimate(const kt_camera *cam, const double corners[8], do
             continue;
         s.world_from_tag = wt;
         s.camera_from_tag = ct;
-        kt__world_covariance(cam, &s);
+        kt__sigmas(&s);
         /* Both starts may descend to the same minimum (a near, large tag): keep one. */
         if (r.count == 1 && kt_quat_angle_between(r.solutions[0].world_from_tag.q, wt.q) < 1e-6 &&
             kt_vec3_norm(kt_vec3_sub(r.solutions[0].world_from_tag.t, wt.t)) < 1e-9 * (1.0 + kt_vec3_norm(ct.t)))

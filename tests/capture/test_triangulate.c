@@ -186,7 +186,6 @@ KT_TEST(multiview_tag_pose_exact_and_better_than_single)
     kt_camera cams[4];
     const kt_camera *p[4];
     rig(cams, p);
-    /* Tags facing +z see cameras 0 and 3 best; turn the rig's side cameras to the front. */
     kt_rng rng = kt_rng_make(24);
     const double size = 0.06;
     double worst = 0.0;
