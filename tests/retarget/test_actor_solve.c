@@ -19,6 +19,9 @@
 
 #define OPENSIM_DIR KT_SHARED_DATA "/opensim"
 #define GAIT_MARKERSET KT_SOURCE_DIR "/data/markersets/opensim_gait.json"
+/* Bounds on the measured figures (see opensim_walk). */
+#define OPENSIM_UNCALIBRATED_RMS_MEAN 0.025
+#define OPENSIM_UNCALIBRATED_RMS_MAX 0.030
 
 KT_TEST(bind_matches_and_reports)
 {
@@ -175,4 +178,57 @@ KT_TEST(walk_noisy_robust)
     walk_teardown(&c);
 }
 
-KT_TEST_MAIN(bind_matches_and_reports, walk_exact, walk_noisy_robust)
+/* OpenSim's gait example (subject01_walk1.trc: 41 markers, mm, 60 Hz, X forward, Y up,
+ * Z right) with data/markersets/opensim_gait.json on the template at 1.80 m (the static
+ * trial's Top.Head marker is 1.815 m above the floor). The markerset's offsets were read
+ * off subject01_static.trc (the mean of its first 60 frames, a near T-pose) relative to
+ * joint centres estimated there: hip joints by Bell et al. 1990 from the ASIS markers
+ * (14 % of the ASIS width medial, 30 % distal, 22 % posterior), knees and ankles midway
+ * between the lateral and medial markers, wrists between the wrist markers, elbows 2 cm
+ * below the lateral epicondyle marker, shoulders 4 cm below the acromion, the trunk by
+ * the template's proportions. Uncalibrated: the template's segment lengths are not the
+ * subject's, which the calibration test (test_actor_calibrate) addresses. */
+KT_TEST(opensim_walk)
+{
+    kt_marker_tracks *t = NULL;
+    kt_trc_info info;
+    KT_ASSERT_OK(kt_trc_read(OPENSIM_DIR "/subject01_walk1.trc", &t, &info));
+    KT_ASSERT(info.units == KT_TRC_MILLIMETRES && info.data_rate == 60.0);
+    kt_trc_info_release(&info);
+    kt_actor_tracks_transform(t, kt_actor_opensim_to_kinetag());
+    kt_markerset *ms = NULL;
+    kt_skeleton *skel = NULL;
+    kt_actor_binding *b = NULL;
+    kt_motion *m = NULL;
+    KT_ASSERT_OK(kt_markerset_read(GAIT_MARKERSET, &ms));
+    KT_ASSERT_OK(kt_humanoid_create_scaled(1.80, NULL, &skel));
+    KT_ASSERT_OK(kt_actor_bind(t, ms, skel, &b));
+    printf("opensim walk: %zu markers bound, %zu markerset entries without a track (static-only), %zu tracks unbound\n",
+           b->count, b->unmatched_set, b->unmatched_tracks);
+    KT_ASSERT(b->count == 41 && b->unmatched_tracks == 0);
+    kt_actor_frame_report *rep = calloc(t->frame_count, sizeof *rep);
+    kt_actor_solve_summary sum;
+    KT_ASSERT_OK(kt_actor_solve_clip(skel, b, t, NULL, &m, rep, &sum));
+    printf("opensim walk (uncalibrated): %zu frames in %.3f s; marker RMS mean %.1f mm, max %.1f mm; marker max %.1f "
+           "mm (%s, frame %zu); converged %zu/%zu\n",
+           sum.frames, sum.seconds, 1e3 * sum.rms_mean, 1e3 * sum.rms_max, 1e3 * sum.marker_max, sum.worst_name,
+           sum.worst_frame, sum.converged, sum.solved);
+    for (size_t f = 0; f < t->frame_count; f += 30)
+        printf("  frame %3zu: RMS %.1f mm, max %.1f mm (%s), %zu used, %zu downweighted, converged %d\n", f,
+               1e3 * rep[f].marker_rms, 1e3 * rep[f].marker_max, rep[f].worst_name, rep[f].used, rep[f].downweighted,
+               rep[f].converged);
+    KT_ASSERT(sum.solved == t->frame_count);
+    KT_ASSERT(sum.rms_mean < OPENSIM_UNCALIBRATED_RMS_MEAN);
+    KT_ASSERT(sum.rms_max < OPENSIM_UNCALIBRATED_RMS_MAX);
+    char path[512];
+    snprintf(path, sizeof path, "%s/opensim_walk1.bvh", KT_TEST_TMP);
+    KT_ASSERT_OK(kt_bvh_write(path, m, NULL));
+    free(rep);
+    kt_motion_destroy(m);
+    kt_actor_binding_destroy(b);
+    kt_skeleton_destroy(skel);
+    kt_markerset_destroy(ms);
+    kt_marker_tracks_destroy(t);
+}
+
+KT_TEST_MAIN(bind_matches_and_reports, walk_exact, walk_noisy_robust, opensim_walk)
