@@ -26,7 +26,7 @@ typedef struct synth_noise {
 /* Tracks of `truth` (tags on the true actor) over `motion`; the markers are tags with
  * tag_ids set, or named "m<id>" when position_only. *outlier_mask (optional,
  * [frames * markers], malloc'd) marks the outlier samples. */
-static kt_status synth_tracks(const kt_motion *motion, const kt_markerset *truth, const synth_noise *nz,
+static inline kt_status synth_tracks(const kt_motion *motion, const kt_markerset *truth, const synth_noise *nz,
                               kt_marker_tracks **out, unsigned char **outlier_mask)
 {
     const kt_skeleton *skel = motion->skel;
@@ -89,7 +89,7 @@ static kt_status synth_tracks(const kt_motion *motion, const kt_markerset *truth
 
 /* Mean and max distance between the joints of two clips on skeletons with the same
  * joint order (FK per frame). */
-static void synth_joint_errors(const kt_motion *a, const kt_motion *b, double *mean, double *max)
+static inline void synth_joint_errors(const kt_motion *a, const kt_motion *b, double *mean, double *max)
 {
     const size_t nj = a->skel->joint_count;
     kt_xform *wa = malloc(nj * sizeof *wa), *wb = malloc(nj * sizeof *wb);
