@@ -48,7 +48,7 @@ static kt_status kt__resolve(const kt_actor_calibrate_options *in, kt_actor_cali
     if (o->loss == KT_CERES_LOSS_NONE) o->loss = KT_CERES_LOSS_HUBER;
     if (o->no_loss) o->loss = KT_CERES_LOSS_NONE;
     if (o->loss_scale == 0.0) o->loss_scale = 2.0;
-    if (o->max_iterations == 0) o->max_iterations = 50;
+    if (o->max_iterations == 0) o->max_iterations = 100;
     return KT_OK;
 }
 

@@ -59,7 +59,7 @@ typedef struct kt_actor_calibrate_options {
     kt_ceres_loss loss;        /* 0 (KT_CERES_LOSS_NONE) means Huber; set Cauchy explicitly */
     double loss_scale;         /* 0: 2 (sigma units) */
     int no_loss;               /* nonzero: plain least squares */
-    int max_iterations;        /* 0: 50 */
+    int max_iterations;        /* 0: 100 */
     kt_actor_solve_options solve; /* the initial per-frame solve */
 } kt_actor_calibrate_options;
 
