@@ -46,6 +46,14 @@ kt_status kt_image_validate(const kt_image *img);
  * owns *out; untouched on failure. */
 kt_status kt_image_read_gray(const char *path, kt_image **out);
 
+/* Writes `img` (borrowed) as an 8-bit grayscale PNG (OpenCV's imencode, default
+ * compression) through core/atomic_file.h, so a failed write leaves an existing file as it
+ * was. dpi > 0 is recorded in the file's pHYs chunk (pixels per metre, so printing tools
+ * size the page); 0 writes none. Errors: KT_ERR_INVALID_ARG (NULL path, an invalid image,
+ * dpi negative or not finite), KT_ERR_IO (the file, detail names it), KT_ERR_OUT_OF_MEMORY,
+ * KT_ERR_DEPENDENCY (OpenCV failed to encode). */
+kt_status kt_image_write_png(const kt_image *img, const char *path, double dpi);
+
 #ifdef __cplusplus
 }
 #endif

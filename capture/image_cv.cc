@@ -1,11 +1,15 @@
-// capture/image_cv.cc: kt_image_read_gray over OpenCV's imgcodecs. Every entry point
+// capture/image_cv.cc: kt_image_read_gray and kt_image_write_png over OpenCV's imgcodecs. Every entry point
 // catches all exceptions; OpenCV types never leave this file.
 #include "capture/image.h"
+#include "core/atomic_file.h"
 
 #include <cerrno>
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <new>
+#include <vector>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -46,6 +50,46 @@ kt_status copy_out(const cv::Mat &m, const char *path, kt_image **out)
     return KT_OK;
 }
 
+// CRC-32 of the PNG specification (ISO/IEC 15948, annex D), bitwise: it runs once per file
+// over 13 bytes.
+uint32_t png_crc(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xffffffffu;
+    for (size_t i = 0; i < n; ++i) {
+        c ^= p[i];
+        for (int k = 0; k < 8; ++k)
+            c = (c & 1u) ? 0xedb88320u ^ (c >> 1) : c >> 1;
+    }
+    return c ^ 0xffffffffu;
+}
+
+void put_be32(unsigned char *p, uint32_t v)
+{
+    p[0] = (unsigned char)(v >> 24);
+    p[1] = (unsigned char)(v >> 16);
+    p[2] = (unsigned char)(v >> 8);
+    p[3] = (unsigned char)v;
+}
+
+// OpenCV writes no physical size, so a pHYs chunk (PNG specification 11.3.5.3: pixels per
+// unit, unit 1 = metre) goes right after IHDR, which is where the chunk must precede IDAT.
+bool insert_phys(std::vector<unsigned char> &png, double dpi)
+{
+    const size_t ihdr_end = 8 + 4 + 4 + 13 + 4; // signature, IHDR length, type, data, CRC
+    if (png.size() < ihdr_end || std::memcmp(&png[12], "IHDR", 4) != 0)
+        return false;
+    const uint32_t ppm = (uint32_t)std::lround(dpi / 0.0254);
+    unsigned char chunk[4 + 4 + 9 + 4];
+    put_be32(chunk, 9);
+    std::memcpy(chunk + 4, "pHYs", 4);
+    put_be32(chunk + 8, ppm);
+    put_be32(chunk + 12, ppm);
+    chunk[16] = 1;
+    put_be32(chunk + 17, png_crc(chunk + 4, 4 + 9));
+    png.insert(png.begin() + (std::ptrdiff_t)ihdr_end, chunk, chunk + sizeof chunk);
+    return true;
+}
+
 } // namespace
 
 extern "C" kt_status kt_image_read_gray(const char *path, kt_image **out)
@@ -68,5 +112,34 @@ extern "C" kt_status kt_image_read_gray(const char *path, kt_image **out)
         return kt_fail(KT_ERR_DEPENDENCY, "%s: %s", path, e.what());
     } catch (...) {
         return kt_fail(KT_ERR_DEPENDENCY, "%s: unknown exception while decoding", path);
+    }
+}
+
+extern "C" kt_status kt_image_write_png(const kt_image *img, const char *path, double dpi)
+{
+    if (!path)
+        return kt_fail(KT_ERR_INVALID_ARG, "kt_image_write_png: path is NULL");
+    kt_status s = kt_image_validate(img);
+    if (s != KT_OK)
+        return s;
+    if (!std::isfinite(dpi) || dpi < 0.0 || dpi > 1e6)
+        return kt_fail(KT_ERR_INVALID_ARG, "%s: dpi %g, expected 0 (none) or in (0, 1e6]", path,
+                       dpi);
+    try {
+        const cv::Mat m(img->height, img->width, CV_8UC1, img->buf, img->stride);
+        std::vector<unsigned char> png;
+        if (!cv::imencode(".png", m, png))
+            return kt_fail(KT_ERR_DEPENDENCY, "%s: OpenCV could not encode the PNG", path);
+        if (dpi > 0.0 && !insert_phys(png, dpi))
+            return kt_fail(KT_ERR_DEPENDENCY, "%s: OpenCV's PNG does not start with IHDR", path);
+        return kt_file_write_atomic(path, png.data(), png.size());
+    } catch (const std::bad_alloc &) {
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory while encoding", path);
+    } catch (const cv::Exception &e) {
+        return kt_fail(KT_ERR_DEPENDENCY, "%s: OpenCV: %s", path, e.what());
+    } catch (const std::exception &e) {
+        return kt_fail(KT_ERR_DEPENDENCY, "%s: %s", path, e.what());
+    } catch (...) {
+        return kt_fail(KT_ERR_DEPENDENCY, "%s: unknown exception while encoding", path);
     }
 }
