@@ -16,6 +16,7 @@
 #include <stddef.h>
 
 #include "capture/camera.h"
+#include "capture/image.h"
 #include "core/status.h"
 
 #ifdef __cplusplus
@@ -80,6 +81,47 @@ void kt_calib_result_free(kt_calib_result *result);
 /* The fewest views kt_calibrate_chessboard_images accepts. */
 #define KT_CALIB_MIN_VIEWS 3
 
+/* --- calibration from correspondences (any planar board: chessboard, AprilGrid) ------- */
+
+/* One view: `count` board points (object[3 * i ..], board frame, metres, z = 0) seen at
+ * pixels (image[2 * i ..], kt_camera convention: pixel centres on integers). Borrowed. */
+typedef struct kt_calib_points {
+    const double *object;
+    const double *image;
+    size_t count; /* >= 4 */
+} kt_calib_points;
+
+/* Zeroed = 5 coefficients, outlier factor 3, 8 x 6 coverage grid, warning below 50 %. */
+typedef struct kt_calib_points_options {
+    unsigned flags;          /* KT_CALIB_* bits (KT_CALIB_RATIONAL_MODEL: 8 coefficients) */
+    double outlier_factor;   /* reject views with RMS > factor x median (and > 0.3 px); 0: 3;
+                                < 0: never reject */
+    int grid_cols, grid_rows;/* coverage grid over the image; 0: 8 x 6 */
+    double coverage_warn;    /* warn when the covered fraction is below this; 0: 0.5 */
+} kt_calib_points_options;
+
+typedef struct kt_calib_points_result {
+    kt_camera camera;        /* rms = calibrateCamera's RMS over the kept views */
+    double *view_rms;        /* owned, per view: RMS with the final camera for kept views,
+                                the RMS that got a view rejected otherwise */
+    bool *rejected;          /* owned, per view */
+    size_t view_count, rejected_count;
+    int rounds;              /* calibrations run (1 + rounds that rejected something) */
+    double coverage;         /* fraction of grid cells holding a point of a kept view */
+} kt_calib_points_result;
+
+/* Zhang's calibration (cv::calibrateCamera) from `count` views with outlier rejection: after
+ * each fit the views with RMS > outlier_factor x median RMS are dropped and the fit is
+ * redone, until none is dropped or fewer than KT_CALIB_MIN_VIEWS would remain (each dropped
+ * view is logged as a warning). Errors: KT_ERR_INVALID_ARG (NULL, fewer than 4 points in a
+ * view, non-finite numbers, a bad size or option), KT_ERR_DEGENERATE (fewer than
+ * KT_CALIB_MIN_VIEWS views), KT_ERR_DEPENDENCY (OpenCV), KT_ERR_OUT_OF_MEMORY. The caller
+ * owns the result (kt_calib_points_result_free); untouched on failure. */
+kt_status kt_calibrate_points(const kt_calib_points *views, size_t count, int width, int height,
+                              const kt_calib_points_options *options, kt_calib_points_result *out);
+
+void kt_calib_points_result_free(kt_calib_points_result *result);
+
 /* --- internals shared by calibrate.c and calibrate_cv.cc ---------------------------- */
 
 /* Options with zeros replaced by the defaults above. */
@@ -95,6 +137,16 @@ kt_status kt__calibrate_chessboard_cv(const char *const *paths, size_t count,
                                       const kt_chessboard *board,
                                       const kt__calib_settings *settings,
                                       kt_calib_result *out);
+
+/* One cv::calibrateCamera over `count` checked views (views[i] used when use[i]); writes the
+ * camera (rms set) and, for used views, their RMS. */
+kt_status kt__calibrate_points_cv(const kt_calib_points *views, const bool *use, size_t count,
+                                  int width, int height, unsigned flags, kt_camera *camera,
+                                  double *view_rms);
+
+/* cv::cornerSubPix on `count` pixels (uv, kt_camera convention) of `img`, in place. */
+kt_status kt__corner_subpix_cv(const kt_image *img, double *uv, size_t count,
+                               int half_window, int max_iterations, double epsilon);
 
 #ifdef __cplusplus
 }

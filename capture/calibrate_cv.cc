@@ -162,7 +162,111 @@ kt_status calibrate(const char *const *paths, size_t count, const kt_chessboard 
     return KT_OK;
 }
 
+kt_status calibrate_points(const kt_calib_points *views, const bool *use, size_t count, int width,
+                           int height, unsigned flags, kt_camera *camera, double *view_rms)
+{
+    std::vector<std::vector<cv::Point3f>> obj;
+    std::vector<std::vector<cv::Point2f>> img;
+    std::vector<size_t> used;
+    for (size_t v = 0; v < count; ++v) {
+        if (!use[v])
+            continue;
+        std::vector<cv::Point3f> o(views[v].count);
+        std::vector<cv::Point2f> p(views[v].count);
+        for (size_t i = 0; i < views[v].count; ++i) {
+            o[i] = cv::Point3f((float)views[v].object[3 * i], (float)views[v].object[3 * i + 1],
+                               (float)views[v].object[3 * i + 2]);
+            p[i] = cv::Point2f((float)views[v].image[2 * i], (float)views[v].image[2 * i + 1]);
+        }
+        obj.push_back(std::move(o));
+        img.push_back(std::move(p));
+        used.push_back(v);
+    }
+    cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
+    cv::Mat dist;
+    std::vector<cv::Mat> rvecs, tvecs;
+    const double rms = cv::calibrateCamera(obj, img, cv::Size(width, height), K, dist, rvecs,
+                                           tvecs, cv_flags(flags));
+    kt_camera cam = kt_camera_make(width, height, K.at<double>(0, 0), K.at<double>(1, 1),
+                                   K.at<double>(0, 2), K.at<double>(1, 2));
+    cv::Mat d;
+    dist.convertTo(d, CV_64F);
+    const size_t want = (flags & KT_CALIB_RATIONAL_MODEL) ? 8 : 5;
+    if ((size_t)d.total() < want)
+        return kt_fail(KT_ERR_DEPENDENCY,
+                       "kt_calibrate_points: calibrateCamera returned %zu distortion "
+                       "coefficients, expected %zu",
+                       (size_t)d.total(), want);
+    for (size_t i = 0; i < want; ++i)
+        cam.distortion[i] = d.at<double>((int)i);
+    cam.distortion_count = want;
+    cam.rms = rms;
+    kt_status s = kt_camera_validate(&cam);
+    if (s != KT_OK) {
+        const std::string why = kt_status_detail();
+        return kt_fail(KT_ERR_DEPENDENCY,
+                       "kt_calibrate_points: calibrateCamera gave an invalid camera: %s",
+                       why.c_str());
+    }
+    for (size_t k = 0; k < used.size(); ++k) {
+        std::vector<cv::Point2f> proj;
+        cv::projectPoints(obj[k], rvecs[k], tvecs[k], K, dist, proj);
+        double sum = 0.0;
+        for (size_t i = 0; i < proj.size(); ++i) {
+            const double du = (double)proj[i].x - (double)img[k][i].x;
+            const double dv = (double)proj[i].y - (double)img[k][i].y;
+            sum += du * du + dv * dv;
+        }
+        view_rms[used[k]] = std::sqrt(sum / (double)proj.size());
+        if (!std::isfinite(view_rms[used[k]]))
+            return kt_fail(KT_ERR_DEPENDENCY, "kt_calibrate_points: view %zu RMS is not finite",
+                           used[k]);
+    }
+    *camera = cam;
+    return KT_OK;
+}
+
 } // namespace
+
+extern "C" kt_status kt__calibrate_points_cv(const kt_calib_points *views, const bool *use,
+                                             size_t count, int width, int height, unsigned flags,
+                                             kt_camera *camera, double *view_rms)
+{
+    try {
+        return calibrate_points(views, use, count, width, height, flags, camera, view_rms);
+    } catch (const std::bad_alloc &) {
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "kt_calibrate_points: out of memory");
+    } catch (const cv::Exception &e) {
+        return kt_fail(KT_ERR_DEPENDENCY, "kt_calibrate_points: OpenCV: %s", e.what());
+    } catch (...) {
+        return kt_fail(KT_ERR_DEPENDENCY, "kt_calibrate_points: exception");
+    }
+}
+
+extern "C" kt_status kt__corner_subpix_cv(const kt_image *img, double *uv, size_t count,
+                                          int half_window, int max_iterations, double epsilon)
+{
+    try {
+        cv::Mat gray(img->height, img->width, CV_8UC1, img->buf, img->stride);
+        std::vector<cv::Point2f> pts(count);
+        for (size_t i = 0; i < count; ++i)
+            pts[i] = cv::Point2f((float)uv[2 * i], (float)uv[2 * i + 1]);
+        cv::cornerSubPix(gray, pts, cv::Size(half_window, half_window), cv::Size(-1, -1),
+                         cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                          max_iterations, epsilon));
+        for (size_t i = 0; i < count; ++i) {
+            uv[2 * i] = pts[i].x;
+            uv[2 * i + 1] = pts[i].y;
+        }
+        return KT_OK;
+    } catch (const std::bad_alloc &) {
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "cornerSubPix: out of memory");
+    } catch (const cv::Exception &e) {
+        return kt_fail(KT_ERR_DEPENDENCY, "cornerSubPix: OpenCV: %s", e.what());
+    } catch (...) {
+        return kt_fail(KT_ERR_DEPENDENCY, "cornerSubPix: exception");
+    }
+}
 
 extern "C" kt_status kt__calibrate_chessboard_cv(const char *const *paths, size_t count,
                                                  const kt_chessboard *board,

@@ -1,0 +1,55 @@
+/* capture/aprilgrid.h: finding a Kalibr AprilGrid (capture/tag_sheet.h) in an image.
+ *
+ * The AprilTag 3 detector finds the board's tags; each corner of a tag whose id lies in the
+ * board's range becomes one correspondence: the board-frame point (kt_aprilgrid_corner) and
+ * its pixel, in the kt_camera convention (pixel centres on integers; the detector's +0.5 is
+ * removed). Tags of other ids are ignored, so a board partly hidden or seen next to other
+ * tags still gives its visible corners. Optionally the corners are refined with
+ * cv::cornerSubPix: the board's corner squares make each tag corner an X corner, the
+ * pattern cornerSubPix's gradient condition is made for.
+ */
+#ifndef KT_CAPTURE_APRILGRID_H
+#define KT_CAPTURE_APRILGRID_H
+
+#include <stddef.h>
+
+#include "capture/detect.h"
+#include "capture/image.h"
+#include "capture/tag_sheet.h"
+#include "core/status.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Gaussian blur (px) before quad detection in kt_aprilgrid_detector_create: on crisp images
+ * the corner squares touching the tags join a tag's black border to them and its quad is
+ * lost (tests/capture/test_tag_sheet.c measures 4 of 30 tags lost without it, 0 with it). */
+#define KT_APRILGRID_QUAD_SIGMA 0.8
+
+typedef struct kt_aprilgrid_detect_options {
+    int subpix_half_window;  /* 0: no refinement; else cornerSubPix winSize half-side, px,
+                                capped at a quarter of the tag's corner-square side */
+    int subpix_max_iterations; /* 0: 30 */
+    double subpix_epsilon;   /* px; 0: 0.01 */
+    size_t min_tags;         /* fewer tags found: the view gives no points; 0: 1 */
+} kt_aprilgrid_detect_options;
+
+/* A tag36h11 detector with KT_APRILGRID_QUAD_SIGMA, other options AprilTag's defaults
+ * (nthreads as given, 0: 1). Caller owns *out. */
+kt_status kt_aprilgrid_detector_create(int nthreads, kt_tag_detector **out);
+
+/* Detects `board` in `img`. object (3 * capacity doubles) and image (2 * capacity) receive
+ * *count correspondences, four per found tag in tag order, corners in detector order;
+ * capacity must be >= 4 * cols * rows. tags_out (optional) receives the number of board
+ * tags found. Errors: KT_ERR_INVALID_ARG (NULL, a bad board, capacity too small, a
+ * detector of another family), the detector's and cornerSubPix's errors. */
+kt_status kt_aprilgrid_detect(kt_tag_detector *det, const kt_aprilgrid *board, const kt_image *img,
+                              const kt_aprilgrid_detect_options *options, double *object,
+                              double *image, size_t capacity, size_t *count, size_t *tags_out);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif
