@@ -1,7 +1,7 @@
 # kt_capture: camera geometry, tag detection and pose, multi-view geometry, marker tracks.
 # OpenCV only behind capture/*_cv.cc, Ceres only behind capture/*_ceres.cc (bundle
 # adjustment), the AprilTag library only in capture/detect.c.
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgcodecs imgproc calib3d videoio)
 
 # Debian's apriltag.pc (3.3) has no Cflags, and the headers include each other as
 # "common/zarray.h", so the include directory is /usr/include/apriltag itself.
@@ -16,4 +16,4 @@ kt_project_target(kt_capture)
 target_compile_definitions(kt_capture PRIVATE _POSIX_C_SOURCE=200809L)
 target_include_directories(kt_capture SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${KT_APRILTAG_INCLUDE_DIR})
 target_link_libraries(kt_capture PUBLIC kt_solver kt_core m
-                      PRIVATE opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d PkgConfig::APRILTAG Ceres::ceres Threads::Threads)
+                      PRIVATE opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d opencv_videoio PkgConfig::APRILTAG Ceres::ceres Threads::Threads)
