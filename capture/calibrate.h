@@ -144,6 +144,11 @@ kt_status kt__calibrate_points_cv(const kt_calib_points *views, const bool *use,
                                   int width, int height, unsigned flags, kt_camera *camera,
                                   double *view_rms);
 
+/* findChessboardCorners + cornerSubPix on one image: *found = 1 and cols * rows corners in
+ * uv (kt_camera convention, row by row) when the whole board is seen, else *found = 0. */
+kt_status kt__chessboard_detect_cv(const kt_image *img, const kt_chessboard *board,
+                                   const kt__calib_settings *settings, double *uv, int *found);
+
 /* cv::cornerSubPix on `count` pixels (uv, kt_camera convention) of `img`, in place. */
 kt_status kt__corner_subpix_cv(const kt_image *img, double *uv, size_t count,
                                int half_window, int max_iterations, double epsilon);

@@ -268,6 +268,37 @@ extern "C" kt_status kt__corner_subpix_cv(const kt_image *img, double *uv, size_
     }
 }
 
+extern "C" kt_status kt__chessboard_detect_cv(const kt_image *img, const kt_chessboard *board,
+                                              const kt__calib_settings *settings, double *uv,
+                                              int *found)
+{
+    try {
+        cv::Mat gray(img->height, img->width, CV_8UC1, img->buf, img->stride);
+        std::vector<cv::Point2f> corners;
+        *found = 0;
+        if (!cv::findChessboardCorners(gray, cv::Size(board->cols, board->rows), corners,
+                                       cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+            return KT_OK;
+        const cv::Size win(settings->subpix_half_window, settings->subpix_half_window);
+        cv::cornerSubPix(gray, corners, win, cv::Size(-1, -1),
+                         cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                                          settings->subpix_max_iterations,
+                                          settings->subpix_epsilon));
+        for (size_t i = 0; i < corners.size(); ++i) {
+            uv[2 * i] = corners[i].x;
+            uv[2 * i + 1] = corners[i].y;
+        }
+        *found = 1;
+        return KT_OK;
+    } catch (const std::bad_alloc &) {
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "chessboard detection: out of memory");
+    } catch (const cv::Exception &e) {
+        return kt_fail(KT_ERR_DEPENDENCY, "chessboard detection: OpenCV: %s", e.what());
+    } catch (...) {
+        return kt_fail(KT_ERR_DEPENDENCY, "chessboard detection: exception");
+    }
+}
+
 extern "C" kt_status kt__calibrate_chessboard_cv(const char *const *paths, size_t count,
                                                  const kt_chessboard *board,
                                                  const kt__calib_settings *settings,
