@@ -48,8 +48,10 @@ kt_status kt__calib_pool_add(kt__calib_pool *pool, size_t input, size_t frame, c
     f->sharpness = sharpness;
     f->fate = KT_FRAME_NO_BOARD;
     pool->offset[pool->count] = pool->points;
-    memcpy(pool->obj + 3 * pool->points, obj, 3 * n * sizeof *obj);
-    memcpy(pool->uv + 2 * pool->points, uv, 2 * n * sizeof *uv);
+    if (n > 0) {
+        memcpy(pool->obj + 3 * pool->points, obj, 3 * n * sizeof *obj);
+        memcpy(pool->uv + 2 * pool->points, uv, 2 * n * sizeof *uv);
+    }
     pool->points += n;
     pool->count++;
     return KT_OK;
