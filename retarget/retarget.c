@@ -36,6 +36,8 @@ typedef struct kt__solve {
     const kt_effector_keys *keys;
     double pose_weight, effector_weight, prior_weight, blend_frames, blend_weight, reach;
     double ground, clearance[KT_HUMANOID_BONE_COUNT];
+    int prev_solved;                /* the previous frame was solved */
+    int demote_keys;                /* nonzero: held keys go in as stiff soft targets */
     kt_ik_options ik;
     kt_ik_workspace *ws;
     kt_ik_target *targets;          /* [capacity] */
@@ -111,12 +113,12 @@ static size_t kt__frame_targets(kt__solve *S, size_t f, size_t *hard)
         if (!(smp.weight > 0.0))
             continue;
         size_t joint = (size_t)S->map->joint[kt_effector_keys_bone(S->keys, e)];
-        int h = smp.weight >= 1.0;
-        kt_vec3 p = h ? smp.position : kt_vec3_lerp(S->world[joint].t, smp.position, smp.weight);
+        int h = smp.weight >= 1.0 && !S->demote_keys;
+        kt_vec3 p = smp.weight >= 1.0 ? smp.position : kt_vec3_lerp(S->world[joint].t, smp.position, smp.weight);
         kt_ik_target tg = kt__position(joint, p, h ? 1.0 : S->blend_weight, h);
         if (smp.has_orientation) {
             tg.flags |= KT_IK_ORIENTATION;
-            tg.orientation = h ? smp.orientation : kt_quat_slerp(S->world[joint].q, smp.orientation, smp.weight);
+            tg.orientation = smp.weight >= 1.0 ? smp.orientation : kt_quat_slerp(S->world[joint].q, smp.orientation, smp.weight);
             tg.orientation_weight = tg.position_weight;
         }
         kt__push(S, &n, tg);
@@ -126,7 +128,8 @@ static size_t kt__frame_targets(kt__solve *S, size_t f, size_t *hard)
 }
 
 /* Solves frame f into params (starting from the transferred pose). */
-static void kt__solve_frame(kt__solve *S, size_t f, const double *prev, double *params, kt_retarget_frame *fr)
+static void kt__solve_frame_once(kt__solve *S, size_t f, const double *prev, double *params, kt_retarget_frame *fr,
+                                 int retry)
 {
     const double *plain = kt_motion_pose_const(S->plain, f);
     size_t hard = 0;
@@ -136,6 +139,11 @@ static void kt__solve_frame(kt__solve *S, size_t f, const double *prev, double *
     memcpy(params, plain, S->skel->param_count * sizeof *params);
     if (n == 0)
         return;
+    /* Warm start from the previous frame's solution when it was solved: a held hand stays
+     * near its key from frame to frame, while the transferred pose may be far away in
+     * another branch of the arm (kt_ik still takes its own seed when that is better). */
+    if (prev && S->prev_solved)
+        memcpy(params, prev, S->skel->param_count * sizeof *params);
     /* the transferred hands and head, softly, unless keyed */
     static const int soft_bones[3] = {KT_HUMANOID_LEFT_HAND, KT_HUMANOID_RIGHT_HAND, KT_HUMANOID_HEAD};
     for (int i = 0; i < 3; ++i) {
@@ -214,6 +222,25 @@ static void kt__solve_frame(kt__solve *S, size_t f, const double *prev, double *
     }
     fr->soft_rms = soft ? sqrt(sum / (double)soft) : 0.0;
     fr->unreachable = fr->hard_residual > S->reach;
+    if (fr->unreachable && !retry) {
+        /* An unreachable key must not drag the planted feet with it: the keys become stiff
+         * soft targets (reached as closely as the body allows) and the frame is solved
+         * again; the frame stays flagged with the keys' residual. */
+        kt_retarget_frame again;
+        double residual = fr->hard_residual;
+        S->demote_keys = 1;
+        kt__solve_frame_once(S, f, prev, params, &again, 1);
+        S->demote_keys = 0;
+        again.unreachable = 1;
+        again.hard_residual = residual;
+        again.iterations += fr->iterations;
+        *fr = again;
+    }
+}
+
+static void kt__solve_frame(kt__solve *S, size_t f, const double *prev, double *params, kt_retarget_frame *fr)
+{
+    kt__solve_frame_once(S, f, prev, params, fr, 0);
 }
 
 static double kt__def(double v, double d) { return v == 0.0 ? d : v; }
@@ -308,6 +335,7 @@ kt_status kt_retarget_run(const kt_motion *source, const kt_bonemap *source_map,
     int it_max = 0;
     for (size_t f = 0; f < m->frame_count; ++f) {
         kt__solve_frame(&S, f, f > 0 ? kt_motion_pose_const(m, f - 1) : NULL, kt_motion_pose(m, f), &frames[f]);
+        S.prev_solved = frames[f].solved;
         unreachable += (size_t)frames[f].unreachable;
         hard_max = fmax(hard_max, frames[f].hard_residual);
         it_max = frames[f].iterations > it_max ? frames[f].iterations : it_max;
