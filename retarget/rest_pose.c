@@ -155,6 +155,12 @@ void kt_transfer_clearance(const kt_skeleton *skel, const kt_bonemap *map, const
     free(w);
 }
 
+static int kt__cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : (x > y);
+}
+
 kt_status kt_transfer_ground(const kt_motion *source, const kt_bonemap *map, const double *reference, double *out)
 {
     if (!source || !map || !out)
@@ -171,19 +177,29 @@ kt_status kt_transfer_ground(const kt_motion *source, const kt_bonemap *map, con
     double clearance[H_N];
     kt_transfer_clearance(skel, map, reference, clearance, NULL);
     kt_xform *w = malloc(skel->joint_count * sizeof *w);
-    if (!w)
-        return kt_fail(KT_ERR_OUT_OF_MEMORY, "kt_transfer_ground: %zu joints", skel->joint_count);
-    double g = INFINITY;
+    double *low = malloc(source->frame_count * sizeof *low);
+    if (!w || !low) {
+        free(w);
+        free(low);
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "kt_transfer_ground: %zu joints, %zu frames", skel->joint_count,
+                       source->frame_count);
+    }
     for (size_t f = 0; f < source->frame_count; ++f) {
         kt_fk_run(skel, kt_motion_pose_const(source, f), w);
+        low[f] = INFINITY;
         for (int i = 0; i < KT__FOOT_POINTS; ++i) {
             int j = map->joint[kt__foot_bones[i]];
-            if (j >= 0 && w[j].t.y - clearance[kt__foot_bones[i]] < g)
-                g = w[j].t.y - clearance[kt__foot_bones[i]];
+            if (j >= 0 && w[j].t.y - clearance[kt__foot_bones[i]] < low[f])
+                low[f] = w[j].t.y - clearance[kt__foot_bones[i]];
         }
     }
+    /* The 5th percentile of the per-frame lowest foot point: a clip standing on a flat
+     * floor gives its floor, while a few frames of a foot dipping through it (capture
+     * noise, uneven floors in the CMU clips) do not lower the ground under all others. */
+    qsort(low, source->frame_count, sizeof *low, kt__cmp_double);
+    *out = low[(size_t)floor(0.05 * (double)(source->frame_count - 1))];
     free(w);
-    *out = g;
+    free(low);
     return KT_OK;
 }
 

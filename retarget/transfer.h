@@ -87,8 +87,8 @@ typedef struct kt_transfer_report {
     size_t clamped;           /* DoF values clamped to the target's limits, over all frames */
 } kt_transfer_report;
 
-/* The ground height of a clip: the lowest value, over frames and mapped foot / toe
- * joints, of the joint's height minus its height above the lowest such joint in the
+/* The ground height of a clip: the 5th percentile over frames of the lowest value, over
+ * mapped foot / toe joints, of the joint's height minus its height above the lowest such joint in the
  * reference pose, i.e. the height of the lowest foot joint when the foot stands as in
  * the reference pose (soles are unknown for an arbitrary rig, so the ground is measured
  * at that joint). reference NULL: the rest pose. KT_ERR_INVALID_ARG when no foot or toe
