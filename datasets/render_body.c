@@ -112,22 +112,38 @@ kt_status kt__render_body_build(const kt_skeleton *skel, const kt_markerset *ms,
         if (!children && g && g->leaf_len > 0)
             caps[k++] = (kt__capsule_def){(int)j, -1, g->leaf_len * height, g->radius * height};
     }
-    /* Every tag on the surface: shrink capsules that would swallow a tag's centre. */
+    /* Every tag on the surface: shrink capsules that would swallow any point of a
+     * tag's printed square (quiet ring included, a 5 x 5 grid), so neither its own
+     * bone's capsule nor a neighbour's bulge covers part of it at rest. */
+    double *floor_r = malloc((k ? k : 1) * sizeof *floor_r);
+    if (!floor_r) {
+        free(world);
+        free(rest);
+        free(caps);
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "render: out of memory for the body");
+    }
+    for (size_t c = 0; c < k; ++c)
+        floor_r[c] = KT__SHRINK_FLOOR * caps[c].radius;
     for (size_t t = 0; t < ms->tag_count; ++t) {
         int j = kt_skeleton_find(skel, ms->tags[t].bone);
         if (j < 0)
             continue;
-        kt_vec3 p = kt_xform_point(world[j], ms->tags[t].pose.t);
-        for (size_t c = 0; c < k; ++c) {
-            kt_vec3 a, b;
-            kt__render_capsule_ends(skel, &caps[c], world, &a, &b);
-            double d = kt__segment_distance(p, a, b);
-            if (d < caps[c].radius + KT__TAG_CLEARANCE) {
-                double floor_r = KT__SHRINK_FLOOR * caps[c].radius;
-                caps[c].radius = fmax(d - KT__TAG_CLEARANCE, floor_r);
+        /* Printed half-width: 1.25 x the black square covers the classic families' ring. */
+        double h = 0.625 * kt_markerset_tag_size(ms, t);
+        kt_xform tw = kt_xform_mul(world[j], ms->tags[t].pose);
+        for (int gy = 0; gy < 5; ++gy)
+            for (int gx = 0; gx < 5; ++gx) {
+                kt_vec3 p = kt_xform_point(tw, kt_vec3_make(h * (gx - 2) / 2.0, h * (gy - 2) / 2.0, 0.0));
+                for (size_t c = 0; c < k; ++c) {
+                    kt_vec3 a, b;
+                    kt__render_capsule_ends(skel, &caps[c], world, &a, &b);
+                    double d = kt__segment_distance(p, a, b);
+                    if (d < caps[c].radius + KT__TAG_CLEARANCE)
+                        caps[c].radius = fmax(d - KT__TAG_CLEARANCE, floor_r[c]);
+                }
             }
-        }
     }
+    free(floor_r);
     free(world);
     free(rest);
     *out = caps;

@@ -205,8 +205,13 @@ kt_status kt_render_scene_frame(kt_render_scene *s, size_t camera, size_t frame,
     size_t nj = skel->joint_count, np = s->prim_count;
     int blur = s->opt.blur_samples, S = s->opt.supersample;
     double t0 = (double)frame / s->frame_rate;
+    /* The exposure is centred on the frame time, so the ground truth (at the frame time)
+     * is the blur's centre; near the clip's ends it is narrowed symmetrically rather than
+     * clamped (a clamped window would pile samples on the end pose and shift the image). */
+    double half = 0.5 * s->opt.exposure / s->frame_rate, dur = kt_motion_duration(s->motion);
+    half = fmin(half, fmin(t0, fmax(dur - t0, 0.0)));
     for (int k = 0; k < blur; ++k) {
-        double dt = blur > 1 ? ((k + 0.5) / blur - 0.5) * s->opt.exposure / s->frame_rate : 0.0;
+        double dt = blur > 1 ? ((k + 0.5) / blur - 0.5) * 2.0 * half : 0.0;
         kt_motion_sample(s->motion, t0 + dt, s->pose);
         kt_fk_run(skel, s->pose, s->world + (size_t)k * nj);
         kt__render_prims(s, cam, s->world + (size_t)k * nj, s->prims + (size_t)k * np);
