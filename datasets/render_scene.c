@@ -2,11 +2,20 @@
  * the tags' printed patterns, and per camera the undistortion map, the tile boxes and
  * the background. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "datasets/render_internal.h"
 #include "solver/random.h"
+
+/* Prefixes the current detail (copied first: kt_fail writes the same buffer). */
+static kt_status kt__wrap(kt_status st, const char *prefix)
+{
+    char inner[KT_STATUS_DETAIL_MAX];
+    snprintf(inner, sizeof inner, "%s", kt_status_detail());
+    return kt_fail(st, "%s: %s", prefix, inner);
+}
 
 static kt_status kt__resolve_options(const kt_render_options *in, kt_render_options *o)
 {
@@ -142,9 +151,11 @@ static kt_status kt__tags_build(kt_render_scene *s)
         kt__tag_def *d = &s->tags[t];
         kt_tag_pattern p;
         kt_status st = kt_tag_pattern_get(ms->family, ms->tags[t].id, &p);
-        if (st != KT_OK)
-            return kt_fail(st, "render: tag %d (index %zu) of family '%s': %s", ms->tags[t].id, t, ms->family,
-                           kt_status_detail());
+        if (st != KT_OK) {
+            char prefix[128];
+            snprintf(prefix, sizeof prefix, "render: tag %d (index %zu)", ms->tags[t].id, t);
+            return kt__wrap(st, prefix);
+        }
         d->id = ms->tags[t].id;
         d->joint = kt_skeleton_find(s->motion->skel, ms->tags[t].bone);
         d->pose = ms->tags[t].pose;
@@ -196,12 +207,15 @@ kt_status kt_render_scene_create(const kt_motion *motion, const kt_markerset *ma
     if (st != KT_OK)
         return st;
     for (size_t i = 0; i < camera_count; ++i)
-        if ((st = kt_camera_validate(&cameras[i])) != KT_OK)
-            return kt_fail(st, "render: camera %zu: %s", i, kt_status_detail());
+        if ((st = kt_camera_validate(&cameras[i])) != KT_OK) {
+            char prefix[64];
+            snprintf(prefix, sizeof prefix, "render: camera %zu", i);
+            return kt__wrap(st, prefix);
+        }
     if ((st = kt_motion_validate(motion)) != KT_OK)
         return st;
     if ((st = kt_markerset_validate(markerset, motion->skel)) != KT_OK)
-        return kt_fail(st, "render: the markerset does not fit the motion's skeleton: %s", kt_status_detail());
+        return kt__wrap(st, "render: the markerset does not fit the motion's skeleton");
     kt_render_scene *s = calloc(1, sizeof *s);
     if (!s)
         return kt_fail(KT_ERR_OUT_OF_MEMORY, "render: out of memory");
