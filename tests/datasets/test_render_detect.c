@@ -32,12 +32,13 @@ static void check_detection(int *kt__failed, const char *label, const kt_render_
     kt_render_tag_truth *truth = calloc(nt, sizeof *truth);
     static double err[MAX_ERR];
     size_t n_err = 0, expected = 0, found = 0, visible_total = 0, frames = 0;
-    double t_render = 0.0;
+    double t_render = 0.0, c_render = 0.0;
     for (size_t c = 0; c < f.cam_count; ++c)
         for (size_t fr = 0; fr < kt_render_scene_frame_count(scene); fr += step) {
-            double t0 = fixture_now();
+            double t0 = fixture_now(), c0 = fixture_cpu();
             KT_ASSERT_OK(kt_render_scene_frame(scene, c, fr, img, truth));
             t_render += fixture_now() - t0;
+            c_render += fixture_cpu() - c0;
             ++frames;
             kt_tag_detection *d = NULL;
             size_t nd = 0;
@@ -70,9 +71,9 @@ static void check_detection(int *kt__failed, const char *label, const kt_render_
     for (size_t i = 0; i < n_err; ++i)
         mean += err[i] / (double)n_err;
     double p95 = n_err ? err[(size_t)(0.95 * (double)(n_err - 1))] : NAN, mx = n_err ? err[n_err - 1] : NAN;
-    printf("%s: %zu frames, %.1f ms/frame (1280x720); %zu visible tags, %zu of them >= %.0f px; detected %zu "
+    printf("%s: %zu frames, %.1f ms/frame wall, %.1f ms CPU (1280x720, one thread); %zu visible tags, %zu of them >= %.0f px; detected %zu "
            "(%.1f %%); corner error mean %.3f px, p95 %.3f, max %.3f\n",
-           label, frames, 1e3 * t_render / (double)frames, visible_total, expected, MIN_SIZE_PX, found,
+           label, frames, 1e3 * t_render / (double)frames, 1e3 * c_render / (double)frames, visible_total, expected, MIN_SIZE_PX, found,
            100.0 * rate, mean, p95, mx);
     free(truth);
     kt_tag_detector_destroy(det);

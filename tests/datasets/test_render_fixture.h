@@ -28,6 +28,15 @@ static double fixture_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+/* CPU seconds of this process: render timings that a loaded shared machine does not
+ * inflate as much as wall time. */
+static double fixture_cpu(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 /* The hips' world position at time t. */
 static kt_vec3 fixture_hips(const kt_motion *m, double t)
 {
