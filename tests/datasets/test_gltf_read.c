@@ -208,4 +208,43 @@ KT_TEST(broken_files_are_parse_errors)
     free(glb);
 }
 
-KT_TEST_MAIN(khronos_files_load, centimetre_rig_is_baked_to_metres, broken_files_are_parse_errors)
+/* A fixed-seed mutation pass (random byte overwrites) over a JSON and a binary sample:
+ * every result is success or an error, never a crash (run under ASan in CI). */
+KT_TEST(mutated_files_never_crash)
+{
+    const char *files[] = {GLTF_DIR "SimpleSkin.gltf", GLTF_DIR "RiggedSimple.glb"};
+    uint32_t x = 12345u;
+    size_t ok = 0, failed = 0;
+    for (int f = 0; f < 2; ++f) {
+        size_t n = 0;
+        char *orig = slurp(kt__failed, files[f], &n);
+        if (!orig)
+            return;
+        char *buf = malloc(n);
+        for (int it = 0; it < 300; ++it) {
+            memcpy(buf, orig, n);
+            for (int k = 0; k < 1 + it % 4; ++k) {
+                x = x * 1664525u + 1013904223u;
+                const size_t at = (x >> 8) % n;
+                x = x * 1664525u + 1013904223u;
+                buf[at] = (char)(x >> 24);
+            }
+            kt_gltf_character *c = NULL;
+            if (kt_gltf_read_memory(buf, n, "mutated", NULL, NULL, &c) == KT_OK) {
+                KT_ASSERT(c != NULL && c->joint_count >= 1);
+                kt_gltf_character_destroy(c);
+                ++ok;
+            } else {
+                KT_ASSERT(c == NULL);
+                ++failed;
+            }
+        }
+        free(buf);
+        free(orig);
+    }
+    printf("mutations: %zu loaded, %zu rejected\n", ok, failed);
+    KT_ASSERT(failed > 0);
+}
+
+KT_TEST_MAIN(khronos_files_load, centimetre_rig_is_baked_to_metres, broken_files_are_parse_errors,
+             mutated_files_never_crash)
