@@ -1,12 +1,7 @@
-/* libFuzzer harness for the glTF character loader (kt_gltf_read_memory). Not part of the
- * ctest build (test_gltf_read.c runs a fixed-seed mutation pass instead); build it from a
- * configured tree with
- *
- *   clang -std=c11 -D_POSIX_C_SOURCE=200809L -I. -g -O1 -fsanitize=fuzzer,address,undefined \
- *         tests/datasets/fuzz_gltf.c build/datasets/libkt_datasets.a build/capture/libkt_capture.a \
- *         build/solver/libkt_solver.a build/core/libkt_core.a -ltinygltf -lstdc++ -ljansson -lpthread -lm \
- *         -o fuzz_gltf
- *   ./fuzz_gltf -max_total_time=60 ../shared/data/gltf
+/* tests/datasets/fuzz_gltf.c: libFuzzer harness for the glTF character loader
+ * (kt_gltf_read_memory); tests/CMakeLists.txt builds it (docs/fuzzing.md).
+ * KT_FUZZ_SHARED_SEEDS: gltf/RiggedSimple.glb gltf/SimpleSkin.gltf gltf/RiggedFigure.glb
+ * KT_FUZZ_MAX_LEN: 65536
  */
 #include <stdint.h>
 #include <stdio.h>

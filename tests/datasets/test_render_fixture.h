@@ -21,7 +21,7 @@ typedef struct fixture {
     size_t cam_count;
 } fixture;
 
-static double fixture_now(void)
+static inline double fixture_now(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -30,7 +30,7 @@ static double fixture_now(void)
 
 /* CPU seconds of this process: render timings that a loaded shared machine does not
  * inflate as much as wall time. */
-static double fixture_cpu(void)
+static inline double fixture_cpu(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
