@@ -1,0 +1,95 @@
+/* capture/tracker_internal.h: the tracker's per-camera state, shared by tracker.c (the
+ * driver and threads), tracker_roi.c (prediction and region detection), tracker_pose.c
+ * (per-frame poses) and tracker_overlay.c. Not a public header. */
+#ifndef KT_CAPTURE_TRACKER_INTERNAL_H
+#define KT_CAPTURE_TRACKER_INTERNAL_H
+
+#include <pthread.h>
+
+#include "capture/tracker.h"
+#include "capture/video.h"
+
+/* Detection lists queued per camera between its worker and the pose stage. */
+#define KT__TRK_QUEUE 8
+
+typedef enum { KT__SLOT_FRAME = 0, KT__SLOT_END, KT__SLOT_ERROR } kt__trk_slot_kind;
+
+typedef struct kt__trk_slot {
+    kt__trk_slot_kind kind;
+    int64_t capture_frame;
+    size_t count;
+    kt_tag_detection *d; /* [capacity] */
+    kt_status status;
+    char detail[KT_STATUS_DETAIL_MAX];
+} kt__trk_slot;
+
+/* A markerset tag as one camera last saw it. */
+typedef struct kt__trk_seen {
+    int tracked;      /* detected in this camera's last processed frame */
+    int have_prev;    /* c_prev / slot_prev hold the detection before that (consecutive run) */
+    int64_t slot_last, slot_prev;
+    double c_last[8], c_prev[8];
+} kt__trk_seen;
+
+typedef struct kt__trk_box {
+    int x0, y0, x1, y1; /* half-open pixel rectangle */
+} kt__trk_box;
+
+typedef struct kt__trk_cam {
+    size_t index;
+    const kt_track_camera *src;
+    const kt_markerset *ms;
+    const kt_tracker_options *o; /* resolved */
+    kt_video_reader *reader;
+    kt_image *frame;
+    kt_tag_detector *det;
+    kt_track_clock clock;
+    kt__trk_seen *seen;  /* [tag_count] */
+    kt__trk_box *boxes;  /* [tag_count] */
+    kt_tag_detection *acc; /* [capacity] */
+    size_t capacity;
+    int frames_since_full;
+    kt_video_writer *overlay;
+    kt_track_camera_report rep;
+    int ended;
+    /* queue (guarded by the tracker's mutex) */
+    kt__trk_slot slots[KT__TRK_QUEUE];
+    size_t q_head, q_count;
+    int worker_done;
+} kt__trk_cam;
+
+/* Index of the markerset tag with this id, or -1. */
+int kt__trk_tag_index(const kt_markerset *ms, int id);
+
+/* Reads the next placed frame of `c` and detects in it, into `slot` (KT__SLOT_FRAME with
+ * the capture frame, or KT__SLOT_END). Errors are returned (the caller records them). */
+kt_status kt__trk_cam_step(kt__trk_cam *c, kt__trk_slot *slot);
+
+/* Draws `count` detections onto img (outline, corner 0 box, id digits). */
+void kt__trk_draw_detections(kt_image *img, const kt_tag_detection *d, size_t count);
+
+/* Per-frame pose stage state, over the markerset's tags. */
+typedef struct kt__trk_view {
+    size_t camera;
+    const kt_tag_detection *det;
+} kt__trk_view;
+
+typedef struct kt__trk_pose_state {
+    const kt_markerset *ms;
+    const kt_tracker_options *o;
+    const kt_track_camera *cams;
+    size_t camera_count;
+    kt_quat *prev_q;        /* [tag_count] last measured world orientation */
+    int64_t *prev_frame;    /* [tag_count] its capture frame; INT64_MIN: none */
+    double *sum_rms;        /* [tag_count] */
+    size_t *multiview;      /* [tag_count] frames fused from >= 2 views */
+    size_t *measured;       /* [tag_count] frames with a pose (before filtering) */
+    size_t pose_failures;
+} kt__trk_pose_state;
+
+/* Poses of every tag seen in capture frame `frame`: views[t * camera_count ..] holds
+ * view_count[t] views of tag t; writes row[t] (invalid when unseen or every fit failed). */
+void kt__trk_pose_frame(kt__trk_pose_state *s, int64_t frame, const kt__trk_view *views, const size_t *view_count,
+                        kt_marker_sample *row);
+
+#endif

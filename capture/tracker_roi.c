@@ -1,0 +1,305 @@
+/* capture/tracker_roi.c: one camera's frames placed by time, and tag detection in regions
+ * of interest predicted from the previous frames.
+ *
+ * Prediction: constant velocity on each corner over frame slots, c(k) = c_last + (c_last -
+ * c_prev) (k - s_last) / (s_last - s_prev), the simplest motion model of the tracking
+ * literature (a Kalman filter's prediction step without the covariance); its error is the
+ * tag's acceleration over one frame, which the padding covers.
+ *
+ * Regions are aligned outwards to KT__ALIGN pixels so the detector's decimation grid and
+ * its 4-pixel threshold tiles (on the decimated image, Olson 2011 section 3.2 / apriltag.c
+ * threshold) fall on the same pixels as in the full frame: away from a region's edge the
+ * crop gives the full frame's binarisation, hence the same quads and corners.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "capture/tracker_internal.h"
+
+#define KT__ALIGN 16
+
+static double kt__now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+void kt_track_clock_init(kt_track_clock *c, double rate)
+{
+    c->rate = rate;
+    c->t_first = 0.0;
+    c->last_slot = -1;
+}
+
+bool kt_track_clock_place(kt_track_clock *c, double t, int64_t *slot, size_t *dropped)
+{
+    if (!isfinite(t))
+        return false;
+    if (c->last_slot < 0) {
+        c->t_first = t;
+        c->last_slot = 0;
+        *slot = 0;
+        *dropped = 0;
+        return true;
+    }
+    double s = floor((t - c->t_first) * c->rate + 0.5);
+    if (!(s > (double)c->last_slot) || s > 9e15)
+        return false;
+    int64_t k = (int64_t)s;
+    *dropped = (size_t)(k - c->last_slot - 1);
+    *slot = k;
+    c->last_slot = k;
+    return true;
+}
+
+int kt__trk_tag_index(const kt_markerset *ms, int id)
+{
+    for (size_t i = 0; i < ms->tag_count; ++i)
+        if (ms->tags[i].id == id)
+            return (int)i;
+    return -1;
+}
+
+static int kt__cmp_det(const void *pa, const void *pb)
+{
+    const kt_tag_detection *a = pa, *b = pb;
+    if (a->id != b->id)
+        return (a->id > b->id) - (a->id < b->id);
+    const double *x = &a->corners[0][0], *y = &b->corners[0][0];
+    for (int i = 0; i < 8; ++i)
+        if (x[i] != y[i])
+            return (x[i] > y[i]) - (x[i] < y[i]);
+    return 0;
+}
+
+/* Adds the markerset's detections among d[0..n) (shifted by dx, dy) to c->acc; a second
+ * detection of one id keeps the higher decision margin. */
+static void kt__accumulate(kt__trk_cam *c, const kt_tag_detection *d, size_t n, int dx, int dy, size_t *count)
+{
+    for (size_t i = 0; i < n; ++i) {
+        if (kt__trk_tag_index(c->ms, d[i].id) < 0 || d[i].decision_margin < c->o->min_decision_margin)
+            continue;
+        kt_tag_detection e = d[i];
+        e.center[0] += dx;
+        e.center[1] += dy;
+        for (int q = 0; q < 4; ++q) {
+            e.corners[q][0] += dx;
+            e.corners[q][1] += dy;
+        }
+        size_t j = 0;
+        while (j < *count && c->acc[j].id != e.id)
+            ++j;
+        if (j < *count) {
+            if (e.decision_margin > c->acc[j].decision_margin)
+                c->acc[j] = e;
+        } else if (*count < c->capacity) {
+            c->acc[(*count)++] = e;
+        }
+    }
+}
+
+static kt_status kt__detect_full(kt__trk_cam *c, size_t *count)
+{
+    kt_tag_detection *d = NULL;
+    size_t n = 0;
+    kt_status s = kt_tag_detector_detect(c->det, c->frame, &d, &n);
+    if (s != KT_OK)
+        return s;
+    *count = 0;
+    kt__accumulate(c, d, n, 0, 0, count);
+    c->rep.full_frame_passes++;
+    c->frames_since_full = 0;
+    return KT_OK;
+}
+
+static int kt__overlap(const kt__trk_box *a, const kt__trk_box *b)
+{
+    return a->x0 < b->x1 && b->x0 < a->x1 && a->y0 < b->y1 && b->y0 < a->y1;
+}
+
+/* Boxes around every tracked tag's predicted corners, merged until disjoint. Returns the
+ * box count; *area_fraction their summed area over the image's. */
+static size_t kt__predict_boxes(kt__trk_cam *c, int64_t k, double *area_fraction)
+{
+    const int W = c->frame->width, H = c->frame->height;
+    size_t nb = 0;
+    for (size_t t = 0; t < c->ms->tag_count; ++t) {
+        const kt__trk_seen *s = &c->seen[t];
+        if (!s->tracked)
+            continue;
+        double steps = (double)(k - s->slot_last), lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        double motion = 0.0;
+        for (int q = 0; q < 8; ++q) {
+            double v = s->have_prev ? (s->c_last[q] - s->c_prev[q]) / (double)(s->slot_last - s->slot_prev) : 0.0;
+            double p = s->c_last[q] + v * steps;
+            motion = fmax(motion, fabs(v * steps));
+            lo[q & 1] = fmin(lo[q & 1], p);
+            hi[q & 1] = fmax(hi[q & 1], p);
+        }
+        double size = sqrt(fmax(hi[0] - lo[0], 0.0) * fmax(hi[1] - lo[1], 0.0));
+        double pad = fmax(c->o->roi_pad_px, c->o->roi_pad_fraction * size) + motion;
+        double x0 = floor((lo[0] - pad) / KT__ALIGN) * KT__ALIGN, y0 = floor((lo[1] - pad) / KT__ALIGN) * KT__ALIGN;
+        double x1 = ceil((hi[0] + pad) / KT__ALIGN) * KT__ALIGN, y1 = ceil((hi[1] + pad) / KT__ALIGN) * KT__ALIGN;
+        kt__trk_box b;
+        b.x0 = (int)fmax(0.0, fmin(x0, W));
+        b.y0 = (int)fmax(0.0, fmin(y0, H));
+        b.x1 = (int)fmax(0.0, fmin(x1, W));
+        b.y1 = (int)fmax(0.0, fmin(y1, H));
+        if (b.x1 - b.x0 < 8 || b.y1 - b.y0 < 8)
+            continue;
+        c->boxes[nb++] = b;
+    }
+    for (int merged = 1; merged;) {
+        merged = 0;
+        for (size_t i = 0; i < nb && !merged; ++i)
+            for (size_t j = i + 1; j < nb; ++j)
+                if (kt__overlap(&c->boxes[i], &c->boxes[j])) {
+                    kt__trk_box *a = &c->boxes[i];
+                    const kt__trk_box *b = &c->boxes[j];
+                    a->x0 = a->x0 < b->x0 ? a->x0 : b->x0;
+                    a->y0 = a->y0 < b->y0 ? a->y0 : b->y0;
+                    a->x1 = a->x1 > b->x1 ? a->x1 : b->x1;
+                    a->y1 = a->y1 > b->y1 ? a->y1 : b->y1;
+                    c->boxes[j] = c->boxes[--nb];
+                    merged = 1;
+                    break;
+                }
+    }
+    double area = 0.0;
+    for (size_t i = 0; i < nb; ++i)
+        area += (double)(c->boxes[i].x1 - c->boxes[i].x0) * (double)(c->boxes[i].y1 - c->boxes[i].y0);
+    *area_fraction = area / ((double)W * (double)H);
+    return nb;
+}
+
+/* Detection in the predicted regions; *need_full when a tracked tag was not found. */
+static kt_status kt__detect_roi(kt__trk_cam *c, size_t nb, size_t *count, int *need_full)
+{
+    *count = 0;
+    for (size_t i = 0; i < nb; ++i) {
+        const kt__trk_box *b = &c->boxes[i];
+        /* A view into the frame: no copy (the detector only reads). */
+        kt_image view;
+        view.width = b->x1 - b->x0;
+        view.height = b->y1 - b->y0;
+        view.stride = c->frame->stride;
+        view.buf = c->frame->buf + (size_t)b->y0 * c->frame->stride + (size_t)b->x0;
+        kt_tag_detection *d = NULL;
+        size_t n = 0;
+        kt_status s = kt_tag_detector_detect(c->det, &view, &d, &n);
+        if (s != KT_OK)
+            return s;
+        kt__accumulate(c, d, n, b->x0, b->y0, count);
+    }
+    c->rep.roi_passes++;
+    *need_full = 0;
+    for (size_t t = 0; t < c->ms->tag_count; ++t) {
+        if (!c->seen[t].tracked)
+            continue;
+        c->rep.roi_predicted++;
+        size_t j = 0;
+        while (j < *count && c->acc[j].id != c->ms->tags[t].id)
+            ++j;
+        if (j < *count)
+            c->rep.roi_hits++;
+        else
+            *need_full = 1;
+    }
+    return KT_OK;
+}
+
+static void kt__update_seen(kt__trk_cam *c, int64_t k, size_t count)
+{
+    for (size_t t = 0; t < c->ms->tag_count; ++t) {
+        kt__trk_seen *s = &c->seen[t];
+        size_t j = 0;
+        while (j < count && c->acc[j].id != c->ms->tags[t].id)
+            ++j;
+        if (j == count) {
+            s->tracked = 0;
+            s->have_prev = 0;
+            continue;
+        }
+        if (s->tracked) {
+            memcpy(s->c_prev, s->c_last, sizeof s->c_prev);
+            s->slot_prev = s->slot_last;
+            s->have_prev = 1;
+        }
+        memcpy(s->c_last, &c->acc[j].corners[0][0], sizeof s->c_last);
+        s->slot_last = k;
+        s->tracked = 1;
+    }
+}
+
+kt_status kt__trk_cam_step(kt__trk_cam *c, kt__trk_slot *slot)
+{
+    int64_t k = 0;
+    for (;;) {
+        double t0 = kt__now(), ts = 0.0;
+        int end = 0;
+        kt_status s = kt_video_read_gray(c->reader, c->frame, &ts, &end);
+        c->rep.seconds_decode += kt__now() - t0;
+        if (s != KT_OK)
+            return s;
+        if (end) {
+            slot->kind = KT__SLOT_END;
+            slot->count = 0;
+            c->ended = 1;
+            return KT_OK;
+        }
+        c->rep.frames_read++;
+        size_t dropped = 0;
+        if (!kt_track_clock_place(&c->clock, ts, &k, &dropped)) {
+            c->rep.frames_duplicated++;
+            continue;
+        }
+        c->rep.frames_dropped += dropped;
+        if (k + c->src->camera.frame_offset < 0) {
+            c->rep.frames_outside++;
+            continue;
+        }
+        break;
+    }
+    double t0 = kt__now();
+    size_t count = 0;
+    double area = 1.0;
+    size_t nb = 0;
+    int full = c->o->full_frame_only || c->frames_since_full + 1 >= c->o->full_frame_interval;
+    if (!full) {
+        nb = kt__predict_boxes(c, k, &area);
+        full = nb == 0 || area > c->o->roi_max_area;
+    }
+    kt_status s = KT_OK;
+    if (!full) {
+        int need_full = 0;
+        s = kt__detect_roi(c, nb, &count, &need_full);
+        if (s == KT_OK && need_full && !c->o->no_full_frame_on_loss)
+            full = 1;
+        else
+            c->frames_since_full++;
+    }
+    if (s == KT_OK && full)
+        s = kt__detect_full(c, &count);
+    if (s != KT_OK)
+        return s;
+    qsort(c->acc, count, sizeof c->acc[0], kt__cmp_det);
+    kt__update_seen(c, k, count);
+    c->rep.detections += count;
+    c->rep.seconds_detect += kt__now() - t0;
+    memcpy(slot->d, c->acc, count * sizeof *slot->d);
+    slot->count = count;
+    slot->kind = KT__SLOT_FRAME;
+    slot->capture_frame = k + c->src->camera.frame_offset;
+    if (c->overlay) {
+        t0 = kt__now();
+        kt__trk_draw_detections(c->frame, c->acc, count);
+        s = kt_video_writer_write_gray(c->overlay, c->frame);
+        c->rep.seconds_overlay += kt__now() - t0;
+        if (s != KT_OK)
+            return s;
+    }
+    return KT_OK;
+}
