@@ -88,6 +88,32 @@ static kt_markerset *tags_as_markers(const kt_markerset *ms)
     return m;
 }
 
+static int is_leaf_bone(const char *bone)
+{
+    return strstr(bone, "Hand") != NULL || strstr(bone, "Foot") != NULL || strcmp(bone, "head") == 0;
+}
+
+/* The rotation G with cal ~ G truth for the tags on `bone`: the normalised sum of
+ * q_cal q_truth^-1 over them, signs aligned (the chordal L2 mean of rotations; Hartley et
+ * al. 2013, "Rotation averaging", sec. 5.3). */
+static kt_quat leaf_gauge(const kt_markerset *cal, const kt_markerset *truth, const char *bone)
+{
+    double s[4] = {0, 0, 0, 0};
+    kt_quat first = kt_quat_identity();
+    int have = 0;
+    for (size_t i = 0; i < cal->tag_count; ++i) {
+        if (strcmp(cal->tags[i].bone, bone) != 0)
+            continue;
+        kt_quat g = kt_quat_mul(cal->tags[i].pose.q, kt_quat_conj(truth->tags[i].pose.q));
+        if (!have)
+            first = g, have = 1;
+        const double d = g.x * first.x + g.y * first.y + g.z * first.z + g.w * first.w;
+        const double sg = d < 0 ? -1.0 : 1.0;
+        s[0] += sg * g.x, s[1] += sg * g.y, s[2] += sg * g.z, s[3] += sg * g.w;
+    }
+    return kt_quat_normalize(kt_quat_make(s[0], s[1], s[2], s[3]));
+}
+
 static void run_case(int *kt__failed, const char *label, double noise, int position_only, int symmetric)
 {
     /* The sample walk solves each leg for its planned foot path and refuses proportions
@@ -166,18 +192,23 @@ static void run_case(int *kt__failed, const char *label, double noise, int posit
             len_before = fabs(l0 - lt);
     }
     double off_err = 0.0, ang_err = 0.0, off_before = 0.0, ang_before = 0.0, hand_off = 0.0, hand_ang = 0.0;
+    double gauge_off = 0.0, gauge_ang = 0.0;
     size_t n = position_only ? cal->marker_count : cal->tag_count;
     for (size_t i = 0; i < n; ++i) {
         if (position_only) {
             double e = kt_vec3_norm(kt_vec3_sub(cal->markers[i].offset, true_set->markers[i].offset));
             double e0 = kt_vec3_norm(kt_vec3_sub(given->markers[i].offset, true_set->markers[i].offset));
             off_err = fmax(off_err, e), off_before = fmax(off_before, e0);
-        } else if (strstr(cal->tags[i].bone, "Hand") != NULL || strstr(cal->tags[i].bone, "Foot") != NULL || strcmp(cal->tags[i].bone, "head") == 0) {
-            /* Tags on a leaf bone (head, hands; feet, as no tag sits on the toes): a constant rotation of the bone against the tag
-             * leaves every sample unchanged (a gauge freedom), so only the priors fix the
-             * tag's rotation and offset there; printed, not checked. */
+        } else if (is_leaf_bone(cal->tags[i].bone)) {
+            /* Tags on a leaf bone (head, hands; feet, as no tag sits on the toes): a constant rotation G of
+             * the bone against its tags leaves every sample unchanged (a gauge freedom), so the raw pose is
+             * fixed only by the priors (printed); what the data determine is the pose up to G: compare
+             * cal = G truth with G the mean rotation over the bone's tags. */
             hand_off = fmax(hand_off, kt_vec3_norm(kt_vec3_sub(cal->tags[i].pose.t, truth->tags[i].pose.t)));
             hand_ang = fmax(hand_ang, kt_quat_angle_between(cal->tags[i].pose.q, truth->tags[i].pose.q));
+            kt_quat g = leaf_gauge(cal, truth, cal->tags[i].bone);
+            gauge_off = fmax(gauge_off, kt_vec3_norm(kt_vec3_sub(cal->tags[i].pose.t, kt_quat_rotate(g, truth->tags[i].pose.t))));
+            gauge_ang = fmax(gauge_ang, kt_quat_angle_between(cal->tags[i].pose.q, kt_quat_mul(g, truth->tags[i].pose.q)));
         } else {
             double e = kt_vec3_norm(kt_vec3_sub(cal->tags[i].pose.t, truth->tags[i].pose.t));
             off_err = fmax(off_err, e);
@@ -197,6 +228,14 @@ static void run_case(int *kt__failed, const char *label, double noise, int posit
            ang_err * 180 / KT_PI, ang_before * 180 / KT_PI);
     printf("%s: not observable (priors only): foot length error %.1f mm; leaf-bone (head, hand, foot) tags offset %.1f mm, angle %.1f deg\n",
            label, 1e3 * toes_err, 1e3 * hand_off, hand_ang * 180 / KT_PI);
+    if (!position_only) {
+        printf("%s: leaf-bone tags up to the bone's free rotation: offset %.2f mm, angle %.2f deg\n", label,
+               1e3 * gauge_off, gauge_ang * 180 / KT_PI);
+        KT_ASSERT_MSG(gauge_off < AIM_OFFSET, "%s: leaf tag offset (gauge removed) %.2f mm over the 10 mm aim", label,
+                      1e3 * gauge_off);
+        KT_ASSERT_MSG(gauge_ang < AIM_ANGLE, "%s: leaf tag angle (gauge removed) %.2f deg over the 5 deg aim", label,
+                      gauge_ang * 180 / KT_PI);
+    }
     KT_ASSERT(rep.rms_after < rep.rms_before);
     KT_ASSERT_MSG(len_err < AIM_LENGTH, "%s: length error %.2f mm over the 10 mm aim", label, 1e3 * len_err);
     if (position_only) {
