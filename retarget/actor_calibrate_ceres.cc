@@ -256,9 +256,20 @@ kt_status run(kt__calib_problem *p)
         frame_used[o.frame] = 1;
         item_used[o.item] = 1;
     }
+    // A very weak prior (sigma 1000 rad / m per parameter) toward each frame's initial pose: a DoF
+    // that no sample touches (the toes, which carry no marker; a limb's twist seen by one
+    // marker) otherwise gives a zero column and a singular Schur block, which Ceres'
+    // dense Cholesky reports (and LM's scaled diagonal cannot repair: it is zero there).
     for (size_t f = 0; f < p->frame_count; ++f)
-        if (frame_used[f])
+        if (frame_used[f]) {
             problem.SetManifold(p->poses + f * np, &pose_manifold);
+            double *x = p->poses + f * np;
+            auto *pp = new ceres::DynamicAutoDiffCostFunction<VectorPrior, kStride>(
+                new VectorPrior{std::vector<double>(x, x + np), p->sw_pose > 0.0 ? p->sw_pose : 1e-3});
+            pp->AddParameterBlock((int)np);
+            pp->SetNumResiduals((int)np);
+            problem.AddResidualBlock(pp, nullptr, x);
+        }
     if (p->fix_scales || p->group_count == 0) {
         problem.SetParameterBlockConstant(scales);
     } else {

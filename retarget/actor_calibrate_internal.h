@@ -41,6 +41,7 @@ typedef struct kt__calib_problem {
     size_t group_count;
     double *scales;           /* [group_count] in/out */
     double sw_scale;          /* prior sqrt weight */
+    double sw_pose;           /* sqrt weight of the prior toward each frame's initial pose; 0: 1e-3 */
     int fix_scales;
     size_t frame_count;
     double *poses;            /* [frame_count * param_count] in/out */
