@@ -14,6 +14,7 @@
 #include "capture/image.h"
 #include "capture/video.h"
 #include "core/log.h"
+#include "core/progress.h"
 
 static kt_status spec_error(const char *spec, const char *what)
 {
@@ -212,6 +213,8 @@ static kt_status run_inputs(run_state *st, const char *const *inputs, size_t cou
             s = kt_image_read_gray(inputs[k], &img);
             if (s == KT_OK)
                 s = examine(st, img, k, 0, inputs[k]);
+            if (st->o->progress)
+                kt_progress_add(st->o->progress, 1);
             kt_image_destroy(img);
             if (s != KT_OK)
                 return s;
@@ -231,6 +234,8 @@ static kt_status run_inputs(run_state *st, const char *const *inputs, size_t cou
                 break;
             if (f % step == 0)
                 s = examine(st, img, k, f, inputs[k]);
+            if (st->o->progress)
+                kt_progress_add(st->o->progress, 1);
         }
         kt_image_destroy(img);
         kt_video_close(r);

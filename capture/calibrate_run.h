@@ -55,6 +55,8 @@ typedef struct kt_calibrate_run_options {
     size_t max_views;         /* 0: 40 */
     size_t frame_step;        /* videos: examine every n-th frame; 0: 1 */
     int subpix_half_window;   /* AprilGrid cornerSubPix; 0: off (AprilTag corners as is) */
+    struct kt_progress *progress; /* borrowed, optional (core/progress.h): one step per
+                                     examined image or video frame */
 } kt_calibrate_run_options;
 
 typedef enum kt_calib_frame_fate {

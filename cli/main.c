@@ -15,6 +15,7 @@ static const kt_cli_command kt__commands[] = {
     {"convert", "convert between motion and marker formats (.bvh .asf+.amc .trc .c3d)", kt_cmd_convert},
     {"inspect", "summarise any file kinetag reads", kt_cmd_inspect},
     {"tags", "write printable AprilTag sheets or an AprilGrid board (.svg .png)", kt_cmd_tags},
+    {"calibrate", "calibrate a camera from images or a video of a chessboard or AprilGrid", kt_cmd_calibrate},
 };
 
 static void kt__print_help(FILE *out)
