@@ -37,5 +37,6 @@ int kt_cmd_convert(int argc, char **argv);
 int kt_cmd_inspect(int argc, char **argv);
 int kt_cmd_tags(int argc, char **argv);
 int kt_cmd_calibrate(int argc, char **argv);
+int kt_cmd_solve(int argc, char **argv);
 
 #endif

@@ -16,6 +16,7 @@ static const kt_cli_command kt__commands[] = {
     {"inspect", "summarise any file kinetag reads", kt_cmd_inspect},
     {"tags", "write printable AprilTag sheets or an AprilGrid board (.svg .png)", kt_cmd_tags},
     {"calibrate", "calibrate a camera from images or a video of a chessboard or AprilGrid", kt_cmd_calibrate},
+    {"solve", "solve the actor's motion from marker tracks (.trc .c3d or tracks) and a markerset", kt_cmd_solve},
 };
 
 static void kt__print_help(FILE *out)
