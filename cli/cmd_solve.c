@@ -133,6 +133,15 @@ static void kt__rewrite_calibrate(int *argc, char **argv, char **store)
     *argc = w;
 }
 
+static void kt__free_store(char **store, int argc)
+{
+    if (!store)
+        return;
+    for (int i = 0; i < argc; ++i)
+        free(store[i]);
+    free(store);
+}
+
 static kt_status kt__read_tracks(const char *path, kt_marker_tracks **out)
 {
     if (kt_file_kind_of(path) == KT_FILE_C3D)
@@ -297,13 +306,12 @@ int kt_cmd_solve(int argc, char **argv)
     }
     so.position_sigma = sigma;
     const size_t min_markers = 3; /* actor_solve.h's default, as so.min_markers is 0 */
-    for (int i = 0; i < argc; ++i)
-        free(store[i]);
-    free(store);
     free(args);
     free(pos);
-    if (rc >= 0)
+    if (rc >= 0) {
+        kt__free_store(store, argc);
         return rc;
+    }
 
     const double h = height > 0.0 ? height : KT_HUMANOID_DEFAULT_HEIGHT;
     kt_marker_tracks *t = NULL;
@@ -322,10 +330,12 @@ int kt_cmd_solve(int argc, char **argv)
     if (st == KT_OK)
         st = kt_markerset_read(ms_path, &ms);
     if (st == KT_OK && calib_s && !kt__parse_window(calib_s, t->frame_count, &max_frames, &window, &window_count)) {
+        rc = kt_cli_usage_error("solve", "--calibrate %s: expected N (2 or more frames) or A:B (frames A..B-1, "
+                                         "B <= %zu)", calib_s, t->frame_count);
         kt_marker_tracks_destroy(t);
         kt_markerset_destroy(ms);
-        return kt_cli_usage_error("solve", "--calibrate %s: expected N (2 or more frames) or A:B (frames A..B-1, "
-                                           "B <= %zu)", calib_s, t->frame_count);
+        kt__free_store(store, argc);
+        return rc;
     }
     if (st == KT_OK)
         kt_actor_tracks_transform(t, world_from_file);
@@ -388,5 +398,7 @@ int kt_cmd_solve(int argc, char **argv)
     kt_markerset_destroy(cal_ms);
     kt_markerset_destroy(ms);
     kt_marker_tracks_destroy(t);
-    return st == KT_OK ? KT_EXIT_OK : kt_cli_report_failure("solve", st);
+    rc = st == KT_OK ? KT_EXIT_OK : kt_cli_report_failure("solve", st);
+    kt__free_store(store, argc); /* after the last use of calib_s, which points into it */
+    return rc;
 }
