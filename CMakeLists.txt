@@ -34,6 +34,13 @@ if(KT_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
+# Installed layout: headers keep their folder ("core/status.h") under include/kinetag, so
+# <prefix>/include/kinetag is the one include directory, as PROJECT_SOURCE_DIR is in the tree.
+set(KT_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/kinetag)
+set(KT_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/kinetag)
+set(KT_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/kinetag)
+
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(JANSSON REQUIRED IMPORTED_TARGET jansson)
 find_package(Ceres 2.1 REQUIRED)
@@ -43,7 +50,23 @@ find_package(Threads REQUIRED)
 # includes through their imported targets.
 function(kt_project_target target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Werror)
-  target_include_directories(${target} PUBLIC ${PROJECT_SOURCE_DIR})
+  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+                                             $<INSTALL_INTERFACE:${KT_INSTALL_INCLUDEDIR}>)
+endfunction()
+
+# Installs library <target> as kinetag::<folder> with the folder's C headers (*.h only; the
+# C++ *.hh shim internals stay private). Libraries with C++ shims name the C++ runtime for
+# consumers that link with the C compiler (CMake's C++ linker does it in the build tree).
+function(kt_install_library target folder)
+  set_target_properties(${target} PROPERTIES EXPORT_NAME ${folder})
+  add_library(kinetag::${folder} ALIAS ${target})
+  file(GLOB cxx_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+  if(cxx_sources)
+    target_link_libraries(${target} INTERFACE $<INSTALL_INTERFACE:stdc++>)
+  endif()
+  install(TARGETS ${target} EXPORT kinetagTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  file(GLOB headers CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.h)
+  install(FILES ${headers} DESTINATION ${KT_INSTALL_INCLUDEDIR}/${folder})
 endfunction()
 
 add_subdirectory(core)
@@ -54,6 +77,8 @@ add_subdirectory(retarget)
 if(NOT KT_FUZZ)
   add_subdirectory(cli)
 endif()
+
+include(cmake/install.cmake)
 
 if(KT_BUILD_TESTS)
   enable_testing()

@@ -17,3 +17,4 @@ target_compile_definitions(kt_capture PRIVATE _POSIX_C_SOURCE=200809L)
 target_include_directories(kt_capture SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${KT_APRILTAG_INCLUDE_DIR})
 target_link_libraries(kt_capture PUBLIC kt_solver kt_core m
                       PRIVATE opencv_core opencv_imgcodecs opencv_imgproc opencv_calib3d opencv_videoio PkgConfig::APRILTAG Ceres::ceres Threads::Threads)
+kt_install_library(kt_capture capture)

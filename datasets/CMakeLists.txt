@@ -9,3 +9,4 @@ kt_project_target(kt_datasets)
 # POSIX for threads, file system calls and clocks.
 target_compile_definitions(kt_datasets PRIVATE _POSIX_C_SOURCE=200809L)
 target_link_libraries(kt_datasets PUBLIC kt_capture kt_solver kt_core m PRIVATE TinyGLTF::TinyGLTF)
+kt_install_library(kt_datasets datasets)

@@ -23,6 +23,9 @@ foreach(src ${KT_TEST_SOURCES})
   set_tests_properties(${module}/${unit} PROPERTIES LABELS "unit;${module}" TIMEOUT 600)
 endforeach()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+if(NOT KT_FUZZ)
+  add_subdirectory(install) # install/installed_package: the installed CMake and pkg-config packages
+endif()
 # Tests that write glTF (test_datasets_character and others) run the Khronos glTF-Validator (npm gltf-validator,
 # installed into tests/gltf_validator by scripts/setup.sh) with node on the files it
 # writes; it fails, not skips, when either is missing.
