@@ -8,16 +8,13 @@
 #include <string.h>
 
 #include "capture/camera.h"
-
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+#include "tests/kt_fuzz.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    char *text = malloc(size + 1);
+    char *text = kt_fuzz_text(data, size);
     if (!text)
         return 0;
-    memcpy(text, data, size);
-    text[size] = '\0';
     kt_camera cam;
     if (kt_camera_read_string(text, "fuzz.json", &cam) == KT_OK) {
         if (kt_camera_validate(&cam) != KT_OK)

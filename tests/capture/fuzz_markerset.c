@@ -9,19 +9,16 @@
 
 #include "capture/markerset.h"
 #include "solver/humanoid.h"
-
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+#include "tests/kt_fuzz.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static kt_skeleton *humanoid = NULL;
     if (!humanoid && kt_humanoid_create(&humanoid) != KT_OK)
         abort();
-    char *text = malloc(size + 1);
+    char *text = kt_fuzz_text(data, size);
     if (!text)
         return 0;
-    memcpy(text, data, size);
-    text[size] = '\0';
     kt_markerset *ms = NULL;
     if (kt_markerset_read_string(text, "fuzz.json", &ms) == KT_OK) {
         kt_markerset_validate(ms, humanoid);

@@ -6,6 +6,7 @@
  * KT_FUZZ_MAX_LEN: 4096
  */
 #include "core/config.h"
+#include "tests/kt_fuzz.h"
 
 #include <stdint.h>
 #include <stdlib.h>
@@ -50,15 +51,11 @@ static void walk(const kt_config *cfg, const json_t *v, int depth)
     }
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
-
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    char *text = malloc(size + 1);
+    char *text = kt_fuzz_text(data, size);
     if (!text)
         return 0;
-    memcpy(text, data, size);
-    text[size] = '\0';
     kt_config *cfg = NULL;
     if (kt_config_load_string(text, "fuzz.json", &cfg) == KT_OK) {
         walk(cfg, kt_config_root(cfg), 0);

@@ -8,8 +8,7 @@
 #include <stdlib.h>
 
 #include "datasets/asf_amc.h"
-
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+#include "tests/kt_fuzz.h"
 
 static kt_asf *skeleton(void)
 {

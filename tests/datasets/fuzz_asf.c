@@ -5,8 +5,7 @@
 #include <stdint.h>
 
 #include "datasets/asf_amc.h"
-
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+#include "tests/kt_fuzz.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

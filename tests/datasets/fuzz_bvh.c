@@ -8,8 +8,7 @@
 #include <stdio.h>
 
 #include "datasets/bvh.h"
-
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+#include "tests/kt_fuzz.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

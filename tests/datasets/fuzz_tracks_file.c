@@ -6,8 +6,7 @@
 #include <stdint.h>
 
 #include "datasets/tracks_file.h"
-
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+#include "tests/kt_fuzz.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {

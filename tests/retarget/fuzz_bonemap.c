@@ -9,8 +9,7 @@
 
 #include "retarget/bonemap.h"
 #include "solver/humanoid.h"
-
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+#include "tests/kt_fuzz.h"
 
 static const kt_skeleton *skeleton(void)
 {
@@ -38,11 +37,9 @@ static const kt_skeleton *skeleton(void)
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    char *text = malloc(size + 1);
+    char *text = kt_fuzz_text(data, size);
     if (!text)
         return 0;
-    memcpy(text, data, size);
-    text[size] = '\0';
     kt_bonemap map;
     kt_bonemap_read_string(text, "fuzz.json", skeleton(), (int)(size & 1), &map);
     free(text);

@@ -8,16 +8,13 @@
 #include <string.h>
 
 #include "retarget/effector_keys.h"
-
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+#include "tests/kt_fuzz.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    char *text = malloc(size + 1);
+    char *text = kt_fuzz_text(data, size);
     if (!text)
         return 0;
-    memcpy(text, data, size);
-    text[size] = '\0';
     kt_effector_keys *keys = NULL;
     if (kt_effector_keys_parse(text, "fuzz.json", &keys) == KT_OK) {
         for (size_t i = 0; i < kt_effector_keys_count(keys); ++i)
