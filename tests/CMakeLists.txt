@@ -15,13 +15,17 @@ foreach(src ${KT_TEST_SOURCES})
   kt_project_target(${name})
   target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L
                              KT_SHARED_DATA="${KT_SHARED_DATA}" KT_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
-                             KT_KINETAG_BIN="$<TARGET_FILE:kinetag>")
+                             KT_KINETAG_BIN="$<TARGET_FILE:kinetag>"
+                             KT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_link_libraries(${name} PRIVATE kt_report kt_retarget kt_datasets kt_capture kt_solver kt_core m)
   add_dependencies(${name} kinetag) # tests/cli run the real binary
   add_test(NAME ${module}/${unit} COMMAND ${name})
   set_tests_properties(${module}/${unit} PROPERTIES LABELS "unit;${module}" TIMEOUT 600)
 endforeach()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+if(NOT KT_FUZZ)
+  add_subdirectory(install) # install/installed_package: the installed CMake and pkg-config packages
+endif()
 # Tests that write glTF (test_datasets_character and others) run the Khronos glTF-Validator (npm gltf-validator,
 # installed into tests/gltf_validator by scripts/setup.sh) with node on the files it
 # writes; it fails, not skips, when either is missing.
