@@ -17,7 +17,7 @@ foreach(src ${KT_TEST_SOURCES})
                              KT_SHARED_DATA="${KT_SHARED_DATA}" KT_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
                              KT_KINETAG_BIN="$<TARGET_FILE:kinetag>"
                              KT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_link_libraries(${name} PRIVATE kt_report kt_retarget kt_datasets kt_capture kt_solver kt_core m)
+  target_link_libraries(${name} PRIVATE kt_pipeline kt_report kt_retarget kt_datasets kt_capture kt_solver kt_core m)
   add_dependencies(${name} kinetag) # tests/cli run the real binary
   add_test(NAME ${module}/${unit} COMMAND ${name})
   set_tests_properties(${module}/${unit} PROPERTIES LABELS "unit;${module}" TIMEOUT 600)
@@ -117,5 +117,5 @@ foreach(src ${KT_FUZZ_SOURCES})
   endif()
   kt_project_target(${name})
   target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L KT_SHARED_DATA="${KT_SHARED_DATA}")
-  target_link_libraries(${name} PRIVATE kt_retarget kt_datasets kt_capture kt_solver kt_core m)
+  target_link_libraries(${name} PRIVATE kt_pipeline kt_report kt_retarget kt_datasets kt_capture kt_solver kt_core m)
 endforeach()
