@@ -35,5 +35,9 @@ int kt_cli_common_flag(const char *arg);
 int kt_cmd_demo(int argc, char **argv);
 int kt_cmd_convert(int argc, char **argv);
 int kt_cmd_inspect(int argc, char **argv);
+int kt_cmd_synth(int argc, char **argv);
+int kt_cmd_track(int argc, char **argv);
+int kt_cmd_run(int argc, char **argv);
+int kt_cmd_batch(int argc, char **argv);
 
 #endif

@@ -11,9 +11,13 @@ typedef struct kt_cli_command {
 } kt_cli_command;
 
 static const kt_cli_command kt__commands[] = {
-    {"demo", "solve the built-in humanoid reaching a sequence of targets, and print the errors", kt_cmd_demo},
+    {"demo", "the whole pipeline on a built-in synthetic capture, with its accuracy", kt_cmd_demo},
     {"convert", "convert between motion and marker formats (.bvh .asf+.amc .trc .c3d)", kt_cmd_convert},
     {"inspect", "summarise any file kinetag reads", kt_cmd_inspect},
+    {"synth", "render a synthetic tagged capture with ground truth", kt_cmd_synth},
+    {"track", "tagged videos of calibrated cameras -> marker tracks", kt_cmd_track},
+    {"run", "one take through the whole pipeline (project.json)", kt_cmd_run},
+    {"batch", "many takes in parallel processes, one summary table", kt_cmd_batch},
 };
 
 static void kt__print_help(FILE *out)

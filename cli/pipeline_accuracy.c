@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "capture/markerset.h"
 #include "cli/pipeline.h"
 #include "cli/pipeline_internal.h"
 #include "datasets/bvh.h"

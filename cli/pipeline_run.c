@@ -15,6 +15,7 @@
 #include "datasets/bvh.h"
 #include "datasets/character.h"
 #include "datasets/gltf_read.h"
+#include "datasets/render.h"
 #include "retarget/actor_run.h"
 #include "retarget/bonemap.h"
 #include "retarget/export.h"
@@ -175,10 +176,10 @@ static kt_status kt__stage_synth(kt__run *r)
     if (s == KT_OK) {
         r->camera_count = n;
         for (size_t i = 0; i < n; ++i) {
-            snprintf(r->videos[i], KT_PATH_MAX, "%s", outs[2 * i]);
-            snprintf(r->camera_files[i], KT_PATH_MAX, "%s", outs[2 * i + 1]);
+            memcpy(r->videos[i], outs[2 * i], KT_PATH_MAX);
+            memcpy(r->camera_files[i], outs[2 * i + 1], KT_PATH_MAX);
         }
-        snprintf(r->markerset, KT_PATH_MAX, "%s", outs[no - 1]);
+        memcpy(r->markerset, outs[no - 1], KT_PATH_MAX);
     }
     return s;
 }
@@ -640,10 +641,10 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
                 ++nt;
             }
         }
-#define KT__LINE(key, ...)                                                 \
+#define KT__LINE(K, ...)                                                 \
     do {                                                                   \
         snprintf(lines[nl], sizeof lines[nl], __VA_ARGS__);                \
-        summary[nl].key = key;                                             \
+        summary[nl].key = K;                                               \
         summary[nl].value = lines[nl];                                     \
         ++nl;                                                              \
     } while (0)
