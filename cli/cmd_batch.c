@@ -129,15 +129,16 @@ static kt_status kt__load(const char *manifest, const char *out, kt__take *takes
         for (size_t j = 0; j < i; ++j)
             if (strcmp(takes[j].name, t->name) == 0)
                 snprintf(t->name, sizeof t->name, "take%zu", i + 1);
-        snprintf(t->out, sizeof t->out, "%s/%s", out, t->name);
-        snprintf(t->log, sizeof t->log, "%s/%s.log", out, t->name);
+        snprintf(t->out, sizeof t->out, "%.3900s/%s", out, t->name);
+        snprintf(t->log, sizeof t->log, "%.3900s/%s.log", out, t->name);
         if (path) {
             if (path[0] == '/')
                 snprintf(t->project, sizeof t->project, "%s", path);
             else
-                snprintf(t->project, sizeof t->project, "%s/%s", base, path);
+                snprintf(t->project, sizeof t->project, "%.2000s/%.2000s", base, path);
         } else {
-            snprintf(t->project, sizeof t->project, "%s/%s.project.json", out, t->name);
+            if (snprintf(t->project, sizeof t->project, "%.3900s/%s.project.json", out, t->name) >= KT__P)
+                s = kt_fail(KT_ERR_INVALID_ARG, "batch: output folder path too long");
             t->inline_project = 1;
             char *text = json_dumps(inl, JSON_INDENT(1));
             if (!text)
@@ -257,7 +258,7 @@ int kt_cmd_batch(int argc, char **argv)
         return kt_cli_usage_error("batch", "-j %ld: expected 1..256", jobs);
     if (list && take)
         return kt_cli_usage_error("batch", "give --list or --take, not both");
-    char base[KT__P], def[KT__P];
+    char base[KT__P], def[KT__P + 16];
     const char *slash = strrchr(manifest, '/');
     snprintf(base, sizeof base, "%.*s", slash ? (int)(slash - manifest) : 1, slash ? manifest : ".");
     if (!out) {
