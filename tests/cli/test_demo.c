@@ -1,5 +1,5 @@
 /* tests/cli/test_demo.c: the real kinetag binary: global flags, exit codes, and the demo
- * (the main job) with its output file. */
+ * (the main job: the whole pipeline on the built-in capture) with its outputs. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -46,47 +46,33 @@ KT_TEST(usage_errors_exit_two)
     KT_ASSERT(run("demo -o", buf, sizeof buf) == 2);
 }
 
-KT_TEST(demo_solves_and_writes_its_frames)
+static int exists(const char *dir, const char *name)
 {
-    char dir[512], cmd[700], path[600];
+    char path[1024];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    struct stat sb;
+    return stat(path, &sb) == 0 && sb.st_size > 0;
+}
+
+/* The whole pipeline on the built-in capture: every output, the accuracy lines, and a
+ * second run that finds every stage up to date. */
+KT_TEST(demo_runs_the_pipeline_and_reuses_it)
+{
+    char dir[512], cmd[700];
     snprintf(dir, sizeof dir, "%s/demo-%ld", KT_TEST_TMP, (long)getpid());
     snprintf(cmd, sizeof cmd, "demo -o '%s'", dir);
     KT_ASSERT(run(cmd, buf, sizeof buf) == 0);
-    KT_ASSERT(strstr(buf, "22 joints and 57 DoF"));
-    KT_ASSERT(strstr(buf, "1 of 7 keys out of reach"));
-    snprintf(path, sizeof path, "%s/demo_frames.csv", dir);
-    FILE *f = fopen(path, "r");
-    KT_ASSERT(f);
-    char line[512];
-    size_t rows = 0;
-    double worst_feet = 0.0;
-    KT_ASSERT(fgets(line, sizeof line, f) && strncmp(line, "frame,key,", 10) == 0);
-    while (fgets(line, sizeof line, f)) {
-        double v[10];
-        KT_ASSERT(sscanf(line, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5],
-                         &v[6], &v[7], &v[8], &v[9]) == 10);
-        KT_ASSERT(v[0] == (double)rows);
-        /* 30 frames a key; the paths to and from key 5 (2 m to the side) leave the
-         * reach, the end of the path back (frame 209) is inside it again */
-        if (v[1] < 5.0 || rows == 209)
-            KT_ASSERT_MSG(v[5] < 1e-3, "frame %zu: hand misses by %g m", rows, v[5]);
-        else if (rows == 5 * 30 + 29)
-            KT_ASSERT(v[5] > 0.5);
-        if (v[6] > worst_feet)
-            worst_feet = v[6];
-        ++rows;
-    }
-    fclose(f);
-    KT_ASSERT(rows == 210);
-    KT_ASSERT_MSG(worst_feet < 1e-9, "planted feet moved by %g m", worst_feet);
-    /* nothing but the output itself is left in the folder (no temporaries) */
-    snprintf(cmd, sizeof cmd, "ls -A '%s' | wc -l", dir);
-    FILE *p = popen(cmd, "r");
-    KT_ASSERT(p);
-    int count = -1;
-    KT_ASSERT(fscanf(p, "%d", &count) == 1);
-    pclose(p);
-    KT_ASSERT(count == 1);
+    printf("%s", buf);
+    KT_ASSERT(strstr(buf, "tag position error mean") && strstr(buf, "joint angles RMS"));
+    KT_ASSERT(strstr(buf, "tall") && strstr(buf, "stocky") && strstr(buf, "foot sliding"));
+    KT_ASSERT(strstr(buf, "6 ran, 0 up to date"));
+    static const char *const outputs[] = {"synth/cam0.avi", "synth/cam1.avi", "synth/truth.json", "tracks",
+                                          "tracks.trc", "actor.bvh", "actor_markerset.json", "tall.glb",
+                                          "stocky.glb", "report.html", "summary.json"};
+    for (size_t i = 0; i < sizeof outputs / sizeof outputs[0]; ++i)
+        KT_ASSERT_MSG(exists(dir, outputs[i]), "%s/%s missing", dir, outputs[i]);
+    KT_ASSERT(run(cmd, buf, sizeof buf) == 0);
+    KT_ASSERT_MSG(strstr(buf, "0 ran, 6 up to date"), "second run: %s", buf);
 }
 
 KT_TEST(demo_output_folder_that_cannot_be_made_fails_cleanly)
@@ -99,7 +85,7 @@ KT_TEST(demo_output_folder_that_cannot_be_made_fails_cleanly)
     fclose(f);
     snprintf(cmd, sizeof cmd, "demo -q -o '%s/sub'", file);
     KT_ASSERT(run(cmd, buf, sizeof buf) == 1);
-    KT_ASSERT(strstr(buf, "cannot create output folder") && strstr(buf, file));
+    KT_ASSERT(strstr(buf, "cannot create folder") && strstr(buf, file));
     snprintf(cmd, sizeof cmd, "demo -q -o '%s'", file);
     KT_ASSERT(run(cmd, buf, sizeof buf) == 1);
     f = fopen(file, "r");
@@ -109,5 +95,5 @@ KT_TEST(demo_output_folder_that_cannot_be_made_fails_cleanly)
     fclose(f);
 }
 
-KT_TEST_MAIN(help_and_version_exit_zero, usage_errors_exit_two, demo_solves_and_writes_its_frames,
+KT_TEST_MAIN(help_and_version_exit_zero, usage_errors_exit_two, demo_runs_the_pipeline_and_reuses_it,
              demo_output_folder_that_cannot_be_made_fails_cleanly)
