@@ -31,10 +31,10 @@ static void demo_like(kt_project *p)
     p->report = 0;
 }
 
-static int setup(int *kt__failed)
+static void setup(int *kt__failed)
 {
     if (made)
-        return made > 0;
+        return;
     made = -1;
     snprintf(dir, sizeof dir, "%s/pipeline-%ld", KT_TEST_TMP, (long)getpid());
     kt_project p;
@@ -44,7 +44,6 @@ static int setup(int *kt__failed)
     kt_project_release(&p);
     KT_ASSERT(r.ran == 4 && r.skipped == 0); /* synth, track, actor, retarget:tall */
     made = 1;
-    return 1;
 }
 
 /* Bounds: measured on the demo's take (2 cameras at 960x540, 2 s walk, noise 2): tag error
@@ -54,7 +53,8 @@ static int setup(int *kt__failed)
  * decimetres; see the report. */
 KT_TEST(actor_matches_the_truth)
 {
-    if (!setup(kt__failed))
+    setup(kt__failed);
+    if (made <= 0)
         return;
     kt_pipeline_accuracy a;
     KT_ASSERT_OK(kt_pipeline_accuracy_measure(dir, &a));
@@ -77,7 +77,8 @@ static int stage_state(const kt_pipeline_result *r, const char *name)
 
 KT_TEST(second_run_skips_every_stage)
 {
-    if (!setup(kt__failed))
+    setup(kt__failed);
+    if (made <= 0)
         return;
     kt_project p;
     demo_like(&p);
@@ -96,7 +97,8 @@ KT_TEST(second_run_skips_every_stage)
  * tracks come out identical, so the stages after it stay up to date (content stamps). */
 KT_TEST(editing_an_input_reruns_downstream_only)
 {
-    if (!setup(kt__failed))
+    setup(kt__failed);
+    if (made <= 0)
         return;
     char proj[700], out[700];
     snprintf(proj, sizeof proj, "%s/files.json", dir);
@@ -116,7 +118,7 @@ KT_TEST(editing_an_input_reruns_downstream_only)
     KT_ASSERT_OK(kt_pipeline_run(&p, out, NULL, &r));
     KT_ASSERT(r.ran == 0 && r.skipped == 3);
     /* a camera file edited (same camera, one more newline): tracking runs again */
-    char cam[700];
+    char cam[800];
     snprintf(cam, sizeof cam, "%s/synth/cam1.json", dir);
     f = fopen(cam, "a");
     KT_ASSERT(f);
@@ -127,7 +129,7 @@ KT_TEST(editing_an_input_reruns_downstream_only)
     KT_ASSERT(stage_state(&r, "actor") == KT_STAGE_SKIPPED);
     KT_ASSERT(stage_state(&r, "retarget:tall") == KT_STAGE_SKIPPED);
     /* the solve's output removed: the actor and what follows run again */
-    char bvh[700];
+    char bvh[800];
     snprintf(bvh, sizeof bvh, "%s/actor.bvh", out);
     KT_ASSERT(unlink(bvh) == 0);
     KT_ASSERT_OK(kt_pipeline_run(&p, out, NULL, &r));
