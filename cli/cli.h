@@ -38,5 +38,9 @@ int kt_cmd_inspect(int argc, char **argv);
 int kt_cmd_tags(int argc, char **argv);
 int kt_cmd_calibrate(int argc, char **argv);
 int kt_cmd_solve(int argc, char **argv);
+int kt_cmd_synth(int argc, char **argv);
+int kt_cmd_track(int argc, char **argv);
+int kt_cmd_run(int argc, char **argv);
+int kt_cmd_batch(int argc, char **argv);
 
 #endif
