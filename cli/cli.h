@@ -35,5 +35,6 @@ int kt_cli_common_flag(const char *arg);
 int kt_cmd_demo(int argc, char **argv);
 int kt_cmd_convert(int argc, char **argv);
 int kt_cmd_inspect(int argc, char **argv);
+int kt_cmd_retarget(int argc, char **argv);
 
 #endif

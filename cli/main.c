@@ -14,6 +14,7 @@ static const kt_cli_command kt__commands[] = {
     {"demo", "solve the built-in humanoid reaching a sequence of targets, and print the errors", kt_cmd_demo},
     {"convert", "convert between motion and marker formats (.bvh .asf+.amc .trc .c3d)", kt_cmd_convert},
     {"inspect", "summarise any file kinetag reads", kt_cmd_inspect},
+    {"retarget", "retarget BVH clips onto a glTF character (one animation per clip)", kt_cmd_retarget},
 };
 
 static void kt__print_help(FILE *out)

@@ -89,25 +89,31 @@ void append_animations(tinygltf::Model &model, const kt_gltf_animation *anims, s
         const kt_gltf_animation &an = anims[a];
         tinygltf::Animation out;
         out.name = an.name;
-        std::vector<float> times(an.times, an.times + an.key_count);
-        const int input = add_accessor(model, add_view(model, times.data(), times.size() * sizeof(float)),
-                                       TINYGLTF_TYPE_SCALAR, an.key_count, {(double)times.front()},
-                                       {(double)times.back()});
+        int input = -1; // the shared key times, added when a channel uses them (no unused accessor)
         for (size_t c = 0; c < an.channel_count; ++c) {
             const kt_gltf_channel &ch = an.channels[c];
             const int w = width(ch.path);
-            std::vector<float> v(ch.values, ch.values + an.key_count * (size_t)w);
+            const size_t nk = ch.times ? ch.key_count : an.key_count;
+            if (!ch.times && input < 0)
+                input = add_accessor(model, add_view(model, an.times, an.key_count * sizeof(float)),
+                                     TINYGLTF_TYPE_SCALAR, an.key_count, {(double)an.times[0]},
+                                     {(double)an.times[an.key_count - 1]});
+            int in = input;
+            if (ch.times)
+                in = add_accessor(model, add_view(model, ch.times, nk * sizeof(float)), TINYGLTF_TYPE_SCALAR, nk,
+                                  {(double)ch.times[0]}, {(double)ch.times[nk - 1]});
+            std::vector<float> v(ch.values, ch.values + nk * (size_t)w);
             if (ch.path == KT_GLTF_ROTATION)
-                for (size_t k = 0; k < an.key_count; ++k) {
+                for (size_t k = 0; k < nk; ++k) {
                     float *q = &v[k * 4];
                     const float n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
                     for (int i = 0; i < 4; ++i)
                         q[i] /= n;
                 }
             tinygltf::AnimationSampler s;
-            s.input = input;
+            s.input = in;
             s.output = add_accessor(model, add_view(model, v.data(), v.size() * sizeof(float)),
-                                    w == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3, an.key_count);
+                                    w == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_VEC3, nk);
             s.interpolation = "LINEAR";
             out.samplers.push_back(s);
             tinygltf::AnimationChannel tc;
@@ -157,7 +163,21 @@ extern "C" kt_status kt_gltf_animation_check(const kt_gltf_animation *an, size_t
                 return kt_fail(KT_ERR_INVALID_ARG, "gltf: animation '%s': channels %zu and %zu both drive node %zu %s",
                                nm, d, c, ch.node, path_name(ch.path));
         const int w = width(ch.path);
-        for (size_t k = 0; k < an->key_count; ++k) {
+        const size_t nk = ch.times ? ch.key_count : an->key_count;
+        if (ch.times) {
+            if (nk == 0)
+                return kt_fail(KT_ERR_INVALID_ARG, "gltf: animation '%s' channel %zu has its own times but no keys", nm,
+                               c);
+            for (size_t k = 0; k < nk; ++k)
+                if (!std::isfinite(ch.times[k]) || ch.times[k] < an->times[0] ||
+                    ch.times[k] > an->times[an->key_count - 1] || (k > 0 && !(ch.times[k] > ch.times[k - 1])))
+                    return kt_fail(KT_ERR_INVALID_ARG,
+                                   "gltf: animation '%s' channel %zu key %zu at %g s: expected increasing times "
+                                   "within the clip's %g .. %g s",
+                                   nm, c, k, (double)ch.times[k], (double)an->times[0],
+                                   (double)an->times[an->key_count - 1]);
+        }
+        for (size_t k = 0; k < nk; ++k) {
             const float *v = ch.values + k * (size_t)w;
             for (int i = 0; i < w; ++i)
                 if (!std::isfinite(v[i]))

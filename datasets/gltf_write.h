@@ -94,6 +94,11 @@ typedef struct kt_gltf_channel {
     size_t node;         /* target node index */
     kt_gltf_path path;
     const float *values; /* [key_count * 3 or 4] */
+    /* Optional own key times (a key-reduced channel): NULL uses the animation's times and
+     * key_count; else [key_count] seconds, strictly increasing, within the animation's
+     * first and last time, and values holds key_count keys. */
+    const float *times;
+    size_t key_count;
 } kt_gltf_channel;
 
 typedef struct kt_gltf_animation {
