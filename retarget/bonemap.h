@@ -41,7 +41,7 @@ extern "C" {
 typedef struct kt_bonemap {
     /* Skeleton joint index playing each canonical bone, -1 when unmapped. */
     int joint[KT_HUMANOID_BONE_COUNT];
-    /* The convention recognised ("mixamo", "unreal", "vrm", "cmu_bvh", "cmu_asf", "rigify",
+    /* The convention recognised ("mixamo", "unreal", "vrm", "cmu_bvh", "cmu_3dsmax", "cmu_asf", "rigify",
      * "khronos", "kinetag"), or "custom" for a file, "" when none. */
     char convention[KT_BONEMAP_CONVENTION_MAX];
 } kt_bonemap;

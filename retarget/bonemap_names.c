@@ -35,6 +35,14 @@ static const kt__bonemap_entry cmu_bvh[] = {
     B(LEFT_HAND, "$Hand"), B(LEFT_UPPER_LEG, "$UpLeg"), B(LEFT_LOWER_LEG, "$Leg"), B(LEFT_FOOT, "$Foot"),
     B(LEFT_TOES, "$ToeBase"),
 };
+/* cgspeed's "3dsMax-friendly" CMU release (bvh11's 131_*.bvh): lowerneck is the neck
+ * and Neck its upper part (unmapped, like Neck1), Collar/Shoulder/Elbow/Wrist the arm. */
+static const kt__bonemap_entry cmu_3dsmax[] = {
+    B(HIPS, "Hips"), B(SPINE, "lowerback"), B(CHEST, "Chest"), B(UPPER_CHEST, "Chest2"), B(NECK, "lowerneck"),
+    B(HEAD, "Head"), B(LEFT_SHOULDER, "$Collar"), B(LEFT_UPPER_ARM, "$Shoulder"), B(LEFT_LOWER_ARM, "$Elbow"),
+    B(LEFT_HAND, "$Wrist"), B(LEFT_UPPER_LEG, "$Hip"), B(LEFT_LOWER_LEG, "$Knee"), B(LEFT_FOOT, "$Ankle"),
+    B(LEFT_TOES, "$Toe"),
+};
 static const kt__bonemap_entry cmu_asf[] = {
     B(HIPS, "root"), B(SPINE, "lowerback"), B(CHEST, "upperback"), B(UPPER_CHEST, "thorax"),
     B(NECK, "lowerneck"), B(HEAD, "head"), B(LEFT_SHOULDER, "$clavicle"), B(LEFT_UPPER_ARM, "$humerus"),
@@ -76,6 +84,7 @@ static const kt__bonemap_entry vrm[] = {
  * a rig with LowerBack scores higher as CMU anyway). */
 static const kt__bonemap_convention conventions[] = {
     {"vrm", vrm, N(vrm)},       {"mixamo", mixamo, N(mixamo)},    {"cmu_bvh", cmu_bvh, N(cmu_bvh)},
+    {"cmu_3dsmax", cmu_3dsmax, N(cmu_3dsmax)},
     {"cmu_asf", cmu_asf, N(cmu_asf)}, {"unreal", unreal, N(unreal)}, {"rigify", rigify, N(rigify)},
     {"khronos", khronos, N(khronos)},
 };

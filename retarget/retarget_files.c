@@ -266,16 +266,17 @@ kt_status kt_retarget_files(const kt_retarget_source *clips, size_t clip_count, 
     if (!cs || !reps || !anims)
         s = kt_fail(KT_ERR_OUT_OF_MEMORY, "retarget: out of memory for %zu clips", clip_count);
     for (size_t i = 0; s == KT_OK && i < clip_count; ++i) {
-        char base[KT_NAME_MAX - 8], name[KT_NAME_MAX];
+        char base[KT_NAME_MAX - 12], name[KT_NAME_MAX + 16];
         if (clips[i].name)
             snprintf(base, sizeof base, "%s", clips[i].name);
         else
             kt__stem(clips[i].path, base, sizeof base);
         snprintf(name, sizeof name, "%s", base);
-        for (int k = 2; kt__name_taken(name, cs, i, ch, !o.replace_animations); ++k)
-            snprintf(name, sizeof name, "%s_%d", base, k);
-        snprintf(cs[i].name, sizeof cs[i].name, "%s", name);
-        snprintf(reps[i].name, sizeof reps[i].name, "%s", name);
+        for (unsigned k = 2; k < 100000 && kt__name_taken(name, cs, i, ch, !o.replace_animations); ++k)
+            snprintf(name, sizeof name, "%s_%u", base, k);
+        name[KT_NAME_MAX - 1] = '\0'; /* base leaves room for "_99999": never cut in practice */
+        memcpy(cs[i].name, name, KT_NAME_MAX);
+        memcpy(reps[i].name, name, KT_NAME_MAX);
         s = kt__one(&clips[i], ch, &tm, &o, &cs[i], &reps[i]);
         if (s == KT_OK)
             anims[i] = cs[i].reduced ? cs[i].reduced->anim : cs[i].anim->anim;
