@@ -27,6 +27,9 @@ endfunction()
 kt_bench(bench_ik ik.c trajectory.c)
 kt_bench(bench_ik_chain ik_chain.c)
 target_link_libraries(bench_ik_chain PRIVATE kt_bench_kdl)
+kt_bench(bench_retarget retarget.c)
+target_link_libraries(bench_retarget PRIVATE kt_retarget kt_datasets kt_capture)
+target_compile_definitions(bench_retarget PRIVATE KT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 
 # PASS_REGULAR_EXPRESSION alone would ignore the exit code, so a script runs the
 # benchmark, checks both, and prints a marker the regular expression looks for.
@@ -43,4 +46,7 @@ if(KT_BUILD_TESTS)
   kt_bench_smoke(bench/ik_chain_smoke bench_ik_chain
                  "ik_chain: kinetag [0-9]+(\\.[0-9]+)?% [0-9]+(\\.[0-9]+)? ms, kdl [0-9]+(\\.[0-9]+)?% [0-9]+(\\.[0-9]+)? ms"
                  --goals 200)
+  kt_bench_smoke(bench/retarget_smoke bench_retarget
+                 "retarget: actor [0-9]+ fps, retarget [0-9]+ fps, constraints cost [0-9]+(\\.[0-9]+)?x the transfer"
+                 --frames 120)
 endif()
