@@ -42,5 +42,6 @@ int kt_cmd_synth(int argc, char **argv);
 int kt_cmd_track(int argc, char **argv);
 int kt_cmd_run(int argc, char **argv);
 int kt_cmd_batch(int argc, char **argv);
+int kt_cmd_retarget(int argc, char **argv);
 
 #endif

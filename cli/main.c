@@ -21,6 +21,7 @@ static const kt_cli_command kt__commands[] = {
     {"track", "tagged videos of calibrated cameras -> marker tracks", kt_cmd_track},
     {"run", "one take through the whole pipeline (project.json)", kt_cmd_run},
     {"batch", "many takes in parallel processes, one summary table", kt_cmd_batch},
+    {"retarget", "retarget BVH clips onto a glTF character (one animation per clip)", kt_cmd_retarget},
 };
 
 static void kt__print_help(FILE *out)
