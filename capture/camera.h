@@ -138,6 +138,25 @@ size_t kt_camera_undistort_pixels(const kt_camera *cam, const double *in, double
  * untouched on failure. */
 kt_status kt_camera_read(const char *path, kt_camera *out);
 
+/* kt_camera_read dispatches by extension (case-insensitive): .yml, .yaml and .xml go to
+ * kt_camera_read_opencv, everything else is camera.json. */
+
+/* An OpenCV FileStorage calibration (YAML or XML, by the extension: .xml is XML, anything
+ * else YAML; the "%YAML:1.0" directive is optional) or a ROS camera_info YAML, read
+ * through cv::FileStorage (capture/camera_cv.cc). Keys, the first one found of each:
+ *   image size: image_width + image_height (OpenCV's calibration sample, ROS; also
+ *               imageWidth/imageHeight, width/height), else image_size / imageSize [w, h];
+ *   camera matrix: camera_matrix, cameraMatrix, K, intrinsics, M: 3x3, no skew;
+ *   distortion: distortion_coefficients, distCoeffs, D, dist_coeffs, distortion: 0, 4, 5
+ *               or 8 coefficients (trailing zeros of a 12- or 14-vector dropped);
+ *   optional: avg_reprojection_error (-> rms), distortion_model (ROS: plumb_bob or
+ *             rational_polynomial; others such as equidistant are refused).
+ * Matrices may be !!opencv-matrix / <opencv-matrix> nodes, ROS {rows, cols, data} maps or
+ * plain lists. The pose is the identity, frame_offset 0. Errors: KT_ERR_IO (the file),
+ * KT_ERR_PARSE "path: ..." naming the missing or bad key (and the alternatives tried) or
+ * OpenCV's syntax error; *out untouched on failure. */
+kt_status kt_camera_read_opencv(const char *path, kt_camera *out);
+
 /* As kt_camera_read from NUL-terminated text; display_name (NULL: "<string>") stands for
  * the file name in messages. */
 kt_status kt_camera_read_string(const char *text, const char *display_name, kt_camera *out);

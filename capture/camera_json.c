@@ -2,6 +2,8 @@
  * core/atomic_file.h (schema in capture/camera.h and docs/formats.md). */
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
+#include <strings.h>
 
 #include "capture/camera.h"
 #include "core/atomic_file.h"
@@ -121,10 +123,24 @@ kt_status kt_camera_read_string(const char *text, const char *display_name, kt_c
     return s;
 }
 
+static int is_opencv_file(const char *path)
+{
+    static const char *const ext[] = {".yml", ".yaml", ".xml"};
+    const char *dot = strrchr(path, '.');
+    if (!dot || strchr(dot, '/'))
+        return 0;
+    for (size_t i = 0; i < sizeof ext / sizeof ext[0]; ++i)
+        if (strcasecmp(dot, ext[i]) == 0)
+            return 1;
+    return 0;
+}
+
 kt_status kt_camera_read(const char *path, kt_camera *out)
 {
     if (!path || !out)
         return kt_fail(KT_ERR_INVALID_ARG, "kt_camera_read: path and out must be given");
+    if (is_opencv_file(path))
+        return kt_camera_read_opencv(path, out);
     kt_config *cfg;
     kt_status s = kt_config_load(path, &cfg);
     if (s != KT_OK)
