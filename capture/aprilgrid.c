@@ -20,6 +20,18 @@ kt_status kt_aprilgrid_detect(kt_tag_detector *det, const kt_aprilgrid *board, c
                               const kt_aprilgrid_detect_options *options, double *object,
                               double *image, size_t capacity, size_t *count, size_t *tags_out)
 {
+    kt_aprilgrid_detect_stats st;
+    kt_status s = kt_aprilgrid_detect_counted(det, board, img, options, object, image, capacity, count, &st);
+    if (s == KT_OK && tags_out)
+        *tags_out = st.tags;
+    return s;
+}
+
+kt_status kt_aprilgrid_detect_counted(kt_tag_detector *det, const kt_aprilgrid *board, const kt_image *img,
+                                    const kt_aprilgrid_detect_options *options, double *object,
+                                    double *image, size_t capacity, size_t *count,
+                                    kt_aprilgrid_detect_stats *stats)
+{
     if (!det || !img || !object || !image || !count)
         return kt_fail(KT_ERR_INVALID_ARG, "kt_aprilgrid_detect: NULL argument");
     kt_status s = kt_aprilgrid_validate(board);
@@ -47,15 +59,21 @@ kt_status kt_aprilgrid_detect(kt_tag_detector *det, const kt_aprilgrid *board, c
     s = kt_tag_detector_detect(det, img, &d, &n);
     if (s != KT_OK)
         return s;
-    size_t k = 0, tags = 0;
+    size_t k = 0, tags = 0, foreign = 0, repeated = 0;
     double min_edge = INFINITY;
     int last = -1;
     for (size_t i = 0; i < n; ++i) {
         const int idx = d[i].id - board->first_id;
         /* Detections are sorted by id: a repeated id (a reflection, a second board) is
          * ambiguous, so only its first detection is used. */
-        if (idx < 0 || idx >= ntags || d[i].id == last)
+        if (idx < 0 || idx >= ntags) {
+            ++foreign;
             continue;
+        }
+        if (d[i].id == last) {
+            ++repeated;
+            continue;
+        }
         last = d[i].id;
         ++tags;
         for (int c = 0; c < 4; ++c) {
@@ -95,7 +113,7 @@ kt_status kt_aprilgrid_detect(kt_tag_detector *det, const kt_aprilgrid *board, c
         }
     }
     *count = k;
-    if (tags_out)
-        *tags_out = tags;
+    if (stats)
+        *stats = (kt_aprilgrid_detect_stats){tags, foreign, repeated};
     return KT_OK;
 }

@@ -48,6 +48,19 @@ kt_status kt_aprilgrid_detect(kt_tag_detector *det, const kt_aprilgrid *board, c
                               const kt_aprilgrid_detect_options *options, double *object,
                               double *image, size_t capacity, size_t *count, size_t *tags_out);
 
+/* What kt_aprilgrid_detect_stats saw besides the correspondences. */
+typedef struct kt_aprilgrid_detect_stats {
+    size_t tags;      /* board tags used (0 when fewer than min_tags were found) */
+    size_t foreign;   /* tag36h11 detections whose id is outside the board: ignored */
+    size_t repeated;  /* second and later detections of one board id: ignored */
+} kt_aprilgrid_detect_stats;
+
+/* As kt_aprilgrid_detect, with the counts of ignored detections (stats optional). */
+kt_status kt_aprilgrid_detect_counted(kt_tag_detector *det, const kt_aprilgrid *board, const kt_image *img,
+                                    const kt_aprilgrid_detect_options *options, double *object,
+                                    double *image, size_t capacity, size_t *count,
+                                    kt_aprilgrid_detect_stats *stats);
+
 #ifdef __cplusplus
 }
 #endif

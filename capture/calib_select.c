@@ -227,10 +227,22 @@ kt_status kt__calib_select_and_calibrate(const kt__calib_pool *pool, int width, 
                                      fr[i].points};
     }
     if (nchosen < KT_CALIB_MIN_VIEWS) {
-        s = kt_fail(KT_ERR_DEGENERATE,
-                    "calibration: the board was found in %zu of %zu frames and %zu views were "
-                    "usable, at least %d needed",
-                    cand, n, nchosen, KT_CALIB_MIN_VIEWS);
+        size_t blurred = 0, dup = 0;
+        for (size_t i = 0; i < n; ++i) {
+            blurred += fr[i].fate == KT_FRAME_BLURRED;
+            dup += fr[i].fate == KT_FRAME_DUPLICATE;
+        }
+        if (cand == 0)
+            s = kt_fail(KT_ERR_DEGENERATE,
+                        "calibration: the board was not found in any of the %zu frames (check the "
+                        "board spec: size, rows and columns, first id)",
+                        n);
+        else
+            s = kt_fail(KT_ERR_DEGENERATE,
+                        "calibration: the board was found in %zu of %zu frames but only %zu distinct "
+                        "views were usable (%zu blurred, %zu near-duplicates of a chosen view), at "
+                        "least %d needed: move or tilt the board between views",
+                        cand, n, nchosen, blurred, dup, KT_CALIB_MIN_VIEWS);
         goto done;
     }
     kt_calib_points_result r;
@@ -252,6 +264,8 @@ kt_status kt__calib_select_and_calibrate(const kt__calib_pool *pool, int width, 
     report->rejected = r.rejected_count;
     report->coverage = r.coverage;
     report->rounds = r.rounds;
+    for (size_t i = 0; i < n; ++i)
+        report->foreign_tags += report->frames[i].foreign_tags;
     KT_LOG_INFO("calibration: %zu frames, board in %zu, %zu views used, %zu rejected, coverage "
                 "%.0f %%, rms %.3f px",
                 n, cand, report->selected, report->rejected, 100.0 * r.coverage, r.camera.rms);

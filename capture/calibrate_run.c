@@ -3,6 +3,7 @@
 #include "capture/calibrate_run.h"
 
 #include <ctype.h>
+#include <stdio.h>
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -19,8 +20,34 @@ static kt_status spec_error(const char *spec, const char *what)
 {
     return kt_fail(KT_ERR_PARSE,
                    "board \"%s\": %s; expected \"chessboard:COLSxROWS:SQUARE_M\" or "
-                   "\"aprilgrid:COLSxROWS:TAGSIZE_M:SPACING[:FIRST_ID]\"",
+                   "\"aprilgrid:COLSxROWS:TAGSIZE_M:SPACING[:FIRST_ID][:tag36h11]\"",
                    spec, what);
+}
+
+/* The FAMILY field of an AprilGrid spec: tag36h11 only, since Kalibr's AprilGrid
+ * (capture/tag_sheet.h) and its detector (capture/aprilgrid.h) are built on it. */
+static kt_status check_family(const char *spec, const char *family)
+{
+    char known[512];
+    size_t len = 0;
+    int found = 0;
+    known[0] = '\0';
+    for (size_t i = 0; i < kt_tag_family_count(); ++i) {
+        const char *name = kt_tag_family_name(i);
+        found = found || strcmp(name, family) == 0;
+        const int w = snprintf(known + len, sizeof known - len, "%s%s", i ? ", " : "", name);
+        if (w > 0 && (size_t)w < sizeof known - len)
+            len += (size_t)w;
+    }
+    if (strcmp(family, "tag36h11") == 0)
+        return KT_OK;
+    if (!found)
+        return kt_fail(KT_ERR_PARSE,
+                       "board \"%s\": unknown tag family \"%s\" (known: %s); an AprilGrid is tag36h11",
+                       spec, family, known);
+    return kt_fail(KT_ERR_UNSUPPORTED,
+                   "board \"%s\": tag family \"%s\" is known but AprilGrid boards are tag36h11 only "
+                   "(Kalibr's target)", spec, family);
 }
 
 /* Reads "AxB" at *p. */
@@ -80,11 +107,17 @@ kt_status kt_calib_board_parse(const char *spec, kt_calib_board *out)
             b.aprilgrid.spacing > 1.0)
             return spec_error(spec, "tag spacing must be a fraction of the tag size in (0, 1]");
         double first = 0.0;
-        if (*p == ':') {
+        if (*p == ':' && (isdigit((unsigned char)p[1]) || p[1] == '-' || p[1] == '+' || p[1] == '.')) {
             if (!parse_num(&p, &first) || first < 0.0 || first != floor(first) || first > 586.0)
                 return spec_error(spec, "first id must be an integer 0..586");
         }
         b.aprilgrid.first_id = (int)first;
+        if (*p == ':') {
+            kt_status fs = check_family(spec, p + 1);
+            if (fs != KT_OK)
+                return fs;
+            p += strlen(p);
+        }
         if (kt_aprilgrid_validate(&b.aprilgrid) != KT_OK) {
             char why[256];
             strncpy(why, kt_status_detail(), sizeof why - 1);
@@ -159,7 +192,7 @@ static kt_status examine(run_state *st, const kt_image *img, size_t input, size_
         return kt_fail(KT_ERR_INVALID_ARG, "%s: %dx%d, expected %dx%d like %s", path, img->width,
                        img->height, st->width, st->height, st->first_path);
     }
-    size_t n = 0;
+    size_t n = 0, foreign = 0;
     if (st->board->kind == KT_BOARD_APRILGRID) {
         kt_aprilgrid_detect_options d;
         memset(&d, 0, sizeof d);
@@ -167,10 +200,12 @@ static kt_status examine(run_state *st, const kt_image *img, size_t input, size_
         /* Two tags (8 coplanar points on two squares) at least, so a single tag seen
          * from afar does not make a weak view. */
         d.min_tags = 2;
-        kt_status s = kt_aprilgrid_detect(st->det, &st->board->aprilgrid, img, &d, st->obj,
-                                          st->uv, st->cap, &n, NULL);
+        kt_aprilgrid_detect_stats ds;
+        kt_status s = kt_aprilgrid_detect_counted(st->det, &st->board->aprilgrid, img, &d, st->obj,
+                                                st->uv, st->cap, &n, &ds);
         if (s != KT_OK)
             return s;
+        foreign = ds.foreign;
     } else {
         int found = 0;
         kt_status s = kt__chessboard_detect_cv(img, &st->board->chessboard, &st->chess, st->uv, &found);
@@ -199,7 +234,10 @@ static kt_status examine(run_state *st, const kt_image *img, size_t input, size_
         }
         sharp = laplacian_variance(img, (int)x0, (int)y0, (int)ceil(x1), (int)ceil(y1));
     }
-    return kt__calib_pool_add(&st->pool, input, frame, st->obj, st->uv, n, sharp);
+    kt_status s = kt__calib_pool_add(&st->pool, input, frame, st->obj, st->uv, n, sharp);
+    if (s == KT_OK)
+        st->pool.frames[st->pool.count - 1].foreign_tags = foreign;
+    return s;
 }
 
 static kt_status run_inputs(run_state *st, const char *const *inputs, size_t count)

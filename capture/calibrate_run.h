@@ -2,8 +2,10 @@
  * `kinetag calibrate --board SPEC -o camera.json IMAGE... | VIDEO` command's back end.
  *
  * Board specs: "chessboard:COLSxROWS:SQUARE" (inner corners, square edge in metres) and
- * "aprilgrid:COLSxROWS:TAGSIZE:SPACING[:FIRST_ID]" (Kalibr's tagCols x tagRows, tagSize in
- * metres, tagSpacing as a fraction, capture/tag_sheet.h).
+ * "aprilgrid:COLSxROWS:TAGSIZE:SPACING[:FIRST_ID][:FAMILY]" (Kalibr's tagCols x tagRows,
+ * tagSize in metres, tagSpacing as a fraction, capture/tag_sheet.h; FAMILY, if given, must
+ * be tag36h11, the family of Kalibr's AprilGrid: another known family is refused as
+ * unsupported, an unknown one as unknown, both naming the known families).
  *
  * Inputs ending in .avi .mp4 .mkv .mov .m4v .webm are videos (capture/video.h), the rest
  * images. Every frame (every frame_step-th of a video) is searched for the board; frames
@@ -45,7 +47,8 @@ typedef struct kt_calib_board {
 } kt_calib_board;
 
 /* Parses a board spec (above). KT_ERR_PARSE naming the spec, the field and what was
- * expected; *out untouched on failure. */
+ * expected (an unknown tag family lists the known ones), KT_ERR_UNSUPPORTED for a known
+ * family other than tag36h11; *out untouched on failure. */
 kt_status kt_calib_board_parse(const char *spec, kt_calib_board *out);
 
 typedef struct kt_calibrate_run_options {
@@ -70,6 +73,7 @@ typedef struct kt_calib_frame {
     size_t input;          /* index into inputs */
     size_t frame;          /* frame index in a video, 0 for an image */
     size_t points;         /* correspondences found */
+    size_t foreign_tags;   /* AprilGrid: detected tags whose id is not on the board, ignored */
     double sharpness;      /* variance of the Laplacian over the board, gray levels^2 */
     double tilt;           /* radians, board tilt estimate */
     size_t new_cells;      /* grid cells it added when chosen */
@@ -81,6 +85,7 @@ typedef struct kt_calib_frame {
 typedef struct kt_calibrate_report {
     kt_calib_frame *frames; /* owned, every examined frame in input order */
     size_t frame_count, candidates, selected, rejected;
+    size_t foreign_tags;    /* sum over the frames */
     double coverage;        /* of the used views, 8 x 6 grid */
     int rounds;
 } kt_calibrate_report;
