@@ -59,7 +59,7 @@ kt_status kt_aprilgrid_detect_counted(kt_tag_detector *det, const kt_aprilgrid *
     s = kt_tag_detector_detect(det, img, &d, &n);
     if (s != KT_OK)
         return s;
-    size_t k = 0, tags = 0, foreign = 0, repeated = 0;
+    size_t k = 0, tags = 0, foreign = 0, repeated = 0, unrefined = 0;
     double min_edge = INFINITY;
     int last = -1;
     for (size_t i = 0; i < n; ++i) {
@@ -75,17 +75,25 @@ kt_status kt_aprilgrid_detect_counted(kt_tag_detector *det, const kt_aprilgrid *
             continue;
         }
         last = d[i].id;
+        double cc[4][2];
+        for (int c = 0; c < 4; ++c) {
+            cc[c][0] = d[i].corners[c][0] - 0.5;
+            cc[c][1] = d[i].corners[c][1] - 0.5;
+        }
+        if (!kt__aprilgrid_refine_quad(img, cc)) {
+            ++unrefined;
+            continue;
+        }
         ++tags;
         for (int c = 0; c < 4; ++c) {
             const kt_vec3 p = kt_aprilgrid_corner(board, idx, c);
             object[3 * k] = p.x;
             object[3 * k + 1] = p.y;
             object[3 * k + 2] = 0.0;
-            image[2 * k] = d[i].corners[c][0] - 0.5;
-            image[2 * k + 1] = d[i].corners[c][1] - 0.5;
+            image[2 * k] = cc[c][0];
+            image[2 * k + 1] = cc[c][1];
             const int c2 = (c + 1) & 3;
-            const double e = hypot(d[i].corners[c2][0] - d[i].corners[c][0],
-                                   d[i].corners[c2][1] - d[i].corners[c][1]);
+            const double e = hypot(cc[c2][0] - cc[c][0], cc[c2][1] - cc[c][1]);
             if (e < min_edge)
                 min_edge = e;
             ++k;
@@ -114,6 +122,6 @@ kt_status kt_aprilgrid_detect_counted(kt_tag_detector *det, const kt_aprilgrid *
     }
     *count = k;
     if (stats)
-        *stats = (kt_aprilgrid_detect_stats){tags, foreign, repeated};
+        *stats = (kt_aprilgrid_detect_stats){tags, foreign, repeated, unrefined};
     return KT_OK;
 }

@@ -3,7 +3,9 @@
  * The AprilTag 3 detector finds the board's tags; each corner of a tag whose id lies in the
  * board's range becomes one correspondence: the board-frame point (kt_aprilgrid_corner) and
  * its pixel, in the kt_camera convention (pixel centres on integers; the detector's +0.5 is
- * removed). Tags of other ids are ignored, so a board partly hidden or seen next to other
+ * removed), after re-fitting each tag's corners from the middle of its edges
+ * (kt__aprilgrid_refine_quad: the corner squares bias AprilTag's own quad corners; a tag
+ * whose edges cannot be re-fitted is dropped). Tags of other ids are ignored, so a board partly hidden or seen next to other
  * tags still gives its visible corners. Optionally the corners are refined with
  * cv::cornerSubPix: the board's corner squares make each tag corner an X corner, the
  * pattern cornerSubPix's gradient condition is made for.
@@ -53,6 +55,7 @@ typedef struct kt_aprilgrid_detect_stats {
     size_t tags;      /* board tags used (0 when fewer than min_tags were found) */
     size_t foreign;   /* tag36h11 detections whose id is outside the board: ignored */
     size_t repeated;  /* second and later detections of one board id: ignored */
+    size_t unrefined; /* board tags whose edges could not be re-fitted: dropped */
 } kt_aprilgrid_detect_stats;
 
 /* As kt_aprilgrid_detect, with the counts of ignored detections (stats optional). */
@@ -60,6 +63,12 @@ kt_status kt_aprilgrid_detect_counted(kt_tag_detector *det, const kt_aprilgrid *
                                     const kt_aprilgrid_detect_options *options, double *object,
                                     double *image, size_t capacity, size_t *count,
                                     kt_aprilgrid_detect_stats *stats);
+
+/* Internal (capture/aprilgrid_refine.c): re-fits a tag quad's corners (kt_camera pixel
+ * convention, detector order) from the middle 60 % of its edges, dark inside, light
+ * outside. Returns 1 with c updated, 0 (c untouched) when an edge has too few clear steps
+ * or a corner would move by more than 0.3 of the edge. No allocation. */
+int kt__aprilgrid_refine_quad(const kt_image *img, double c[4][2]);
 
 #ifdef __cplusplus
 }

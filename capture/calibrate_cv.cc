@@ -18,6 +18,9 @@
 
 namespace {
 
+// Images wider than this are searched for a chessboard at half size.
+constexpr int KT__CHESS_FULL_WIDTH = 1000;
+
 struct image_deleter {
     void operator()(kt_image *img) const { kt_image_destroy(img); }
 };
@@ -276,9 +279,23 @@ extern "C" kt_status kt__chessboard_detect_cv(const kt_image *img, const kt_ches
         cv::Mat gray(img->height, img->width, CV_8UC1, img->buf, img->stride);
         std::vector<cv::Point2f> corners;
         *found = 0;
-        if (!cv::findChessboardCorners(gray, cv::Size(board->cols, board->rows), corners,
-                                       cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE))
+        const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE;
+        if (img->width > KT__CHESS_FULL_WIDTH) {
+            // findChessboardCorners' quad search grows with the image: about a second per
+            // 1280x720 frame on a video where most frames hold no whole board. The board is
+            // found on a half-size copy (with the fast check that drops frames without one
+            // early) and its corners are refined at full resolution by cornerSubPix below,
+            // as OpenCV's calibration sample does for large images.
+            cv::Mat half;
+            cv::resize(gray, half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+            if (!cv::findChessboardCorners(half, cv::Size(board->cols, board->rows), corners,
+                                           flags | cv::CALIB_CB_FAST_CHECK))
+                return KT_OK;
+            for (cv::Point2f &c : corners) // pixel centres on integers at both scales
+                c = cv::Point2f(2.0f * c.x + 0.5f, 2.0f * c.y + 0.5f);
+        } else if (!cv::findChessboardCorners(gray, cv::Size(board->cols, board->rows), corners, flags)) {
             return KT_OK;
+        }
         const cv::Size win(settings->subpix_half_window, settings->subpix_half_window);
         cv::cornerSubPix(gray, corners, win, cv::Size(-1, -1),
                          cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,

@@ -301,7 +301,7 @@ static void calibrate_video(int *kt__failed, const test_board *b, const char *sp
     memset(&ro, 0, sizeof ro);
     ro.noise_sigma = 2.0;
     ro.blur_samples = 3;
-    ro.supersample = 3;
+    ro.supersample = 2;
     ro.exposure = 0.5;
     ro.seed = seed;
     double t0 = now_s();
