@@ -109,6 +109,13 @@ static void features(const double *obj, const double *uv, size_t n, int w, int h
         return;
     const double A[4] = {(M[0] * N[3] - M[1] * N[2]) / det, (-M[0] * N[1] + M[1] * N[0]) / det,
                          (M[2] * N[3] - M[3] * N[2]) / det, (-M[2] * N[1] + M[3] * N[0]) / det};
+    /* Position and scale of the board itself, not of the part found: where the affine fit
+     * puts the board origin, and its pixels per metre. A partly seen AprilGrid held still
+     * gives a different subset of tags from frame to frame, which moves the centroid and
+     * the bounding box of the points but not these. */
+    f->cu = (mu - A[0] * mx - A[1] * my) / w;
+    f->cv = (mv - A[2] * mx - A[3] * my) / h;
+    f->scale = sqrt(fabs(A[0] * A[3] - A[1] * A[2])) / w;
     /* A A^T = [[p, q], [q, r]] */
     const double p = A[0] * A[0] + A[1] * A[1], q = A[0] * A[2] + A[1] * A[3],
                  r = A[2] * A[2] + A[3] * A[3];

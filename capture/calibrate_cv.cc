@@ -286,13 +286,18 @@ extern "C" kt_status kt__chessboard_detect_cv(const kt_image *img, const kt_ches
             // found on a half-size copy (with the fast check that drops frames without one
             // early) and its corners are refined at full resolution by cornerSubPix below,
             // as OpenCV's calibration sample does for large images.
+            // Boards too small or too blurred at half size get a full-size search, still with
+            // the fast check.
             cv::Mat half;
             cv::resize(gray, half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
-            if (!cv::findChessboardCorners(half, cv::Size(board->cols, board->rows), corners,
-                                           flags | cv::CALIB_CB_FAST_CHECK))
+            if (cv::findChessboardCorners(half, cv::Size(board->cols, board->rows), corners,
+                                          flags | cv::CALIB_CB_FAST_CHECK)) {
+                for (cv::Point2f &c : corners) // pixel centres on integers at both scales
+                    c = cv::Point2f(2.0f * c.x + 0.5f, 2.0f * c.y + 0.5f);
+            } else if (!cv::findChessboardCorners(gray, cv::Size(board->cols, board->rows), corners,
+                                                  flags | cv::CALIB_CB_FAST_CHECK)) {
                 return KT_OK;
-            for (cv::Point2f &c : corners) // pixel centres on integers at both scales
-                c = cv::Point2f(2.0f * c.x + 0.5f, 2.0f * c.y + 0.5f);
+            }
         } else if (!cv::findChessboardCorners(gray, cv::Size(board->cols, board->rows), corners, flags)) {
             return KT_OK;
         }

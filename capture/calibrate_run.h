@@ -14,8 +14,9 @@
  *   1. sharpness: variance of the 4-neighbour Laplacian over the board's bounding box
  *      (Pech-Pacheco et al., "Diatom autofocusing in brightfield microscopy", ICPR 2000);
  *      candidates below half the median are dropped as blurred;
- *   2. near-duplicates (board centroid within 2 % of the image width, apparent scale
- *      within 5 %, tilt within 3 degrees of an already chosen view) are dropped;
+ *   2. near-duplicates (the board origin's image, from the affine fit board -> image,
+ *      within 2 % of the image size, pixels per metre within 5 %, tilt within 3 degrees
+ *      of an already chosen view) are dropped;
  *   3. greedy choice (as in coverage-driven capture tools): each step takes the view
  *      adding the most uncovered cells of an 8 x 6 image grid, then a new tilt bin (tilt
  *      of the board from the singular values of the affine map board -> image, which for

@@ -174,7 +174,8 @@ static kt_xform keyframe(const kt_camera *cam, const test_board *b, kt_rng *rng,
 
 /* The hand: keyframes over a 4 x 3 grid of image positions (the outer ones at the image
  * edges, so boards reach the corners) and 4 more near the centre, each held for HOLD frames
- * with tremor (1 mm, 0.3 degrees) and left in MOVE frames. */
+ * with tremor (1 mm, 0.3 degrees) and left in MOVE frames (holds of 2 frames next to
+ * 1-frame moves were tried: every frame is then smeared by the move next to it). */
 static void hand_poses(const kt_camera *cam, const test_board *b, uint64_t seed, kt_xform *poses)
 {
     kt_rng rng = kt_rng_make(seed);
