@@ -109,6 +109,13 @@ static void features(const double *obj, const double *uv, size_t n, int w, int h
         return;
     const double A[4] = {(M[0] * N[3] - M[1] * N[2]) / det, (-M[0] * N[1] + M[1] * N[0]) / det,
                          (M[2] * N[3] - M[3] * N[2]) / det, (-M[2] * N[1] + M[3] * N[0]) / det};
+    /* Position and scale of the board itself, not of the part found: where the affine fit
+     * puts the board origin, and its pixels per metre. A partly seen AprilGrid held still
+     * gives a different subset of tags from frame to frame, which moves the centroid and
+     * the bounding box of the points but not these. */
+    f->cu = (mu - A[0] * mx - A[1] * my) / w;
+    f->cv = (mv - A[2] * mx - A[3] * my) / h;
+    f->scale = sqrt(fabs(A[0] * A[3] - A[1] * A[2])) / w;
     /* A A^T = [[p, q], [q, r]] */
     const double p = A[0] * A[0] + A[1] * A[1], q = A[0] * A[2] + A[1] * A[3],
                  r = A[2] * A[2] + A[3] * A[3];
@@ -227,10 +234,22 @@ kt_status kt__calib_select_and_calibrate(const kt__calib_pool *pool, int width, 
                                      fr[i].points};
     }
     if (nchosen < KT_CALIB_MIN_VIEWS) {
-        s = kt_fail(KT_ERR_DEGENERATE,
-                    "calibration: the board was found in %zu of %zu frames and %zu views were "
-                    "usable, at least %d needed",
-                    cand, n, nchosen, KT_CALIB_MIN_VIEWS);
+        size_t blurred = 0, dup = 0;
+        for (size_t i = 0; i < n; ++i) {
+            blurred += fr[i].fate == KT_FRAME_BLURRED;
+            dup += fr[i].fate == KT_FRAME_DUPLICATE;
+        }
+        if (cand == 0)
+            s = kt_fail(KT_ERR_DEGENERATE,
+                        "calibration: the board was not found in any of the %zu frames (check the "
+                        "board spec: size, rows and columns, first id)",
+                        n);
+        else
+            s = kt_fail(KT_ERR_DEGENERATE,
+                        "calibration: the board was found in %zu of %zu frames but only %zu distinct "
+                        "views were usable (%zu blurred, %zu near-duplicates of a chosen view), at "
+                        "least %d needed: move or tilt the board between views",
+                        cand, n, nchosen, blurred, dup, KT_CALIB_MIN_VIEWS);
         goto done;
     }
     kt_calib_points_result r;
@@ -252,6 +271,8 @@ kt_status kt__calib_select_and_calibrate(const kt__calib_pool *pool, int width, 
     report->rejected = r.rejected_count;
     report->coverage = r.coverage;
     report->rounds = r.rounds;
+    for (size_t i = 0; i < n; ++i)
+        report->foreign_tags += report->frames[i].foreign_tags;
     KT_LOG_INFO("calibration: %zu frames, board in %zu, %zu views used, %zu rejected, coverage "
                 "%.0f %%, rms %.3f px",
                 n, cand, report->selected, report->rejected, 100.0 * r.coverage, r.camera.rms);

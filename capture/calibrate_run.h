@@ -2,8 +2,10 @@
  * `kinetag calibrate --board SPEC -o camera.json IMAGE... | VIDEO` command's back end.
  *
  * Board specs: "chessboard:COLSxROWS:SQUARE" (inner corners, square edge in metres) and
- * "aprilgrid:COLSxROWS:TAGSIZE:SPACING[:FIRST_ID]" (Kalibr's tagCols x tagRows, tagSize in
- * metres, tagSpacing as a fraction, capture/tag_sheet.h).
+ * "aprilgrid:COLSxROWS:TAGSIZE:SPACING[:FIRST_ID][:FAMILY]" (Kalibr's tagCols x tagRows,
+ * tagSize in metres, tagSpacing as a fraction, capture/tag_sheet.h; FAMILY, if given, must
+ * be tag36h11, the family of Kalibr's AprilGrid: another known family is refused as
+ * unsupported, an unknown one as unknown, both naming the known families).
  *
  * Inputs ending in .avi .mp4 .mkv .mov .m4v .webm are videos (capture/video.h), the rest
  * images. Every frame (every frame_step-th of a video) is searched for the board; frames
@@ -12,8 +14,9 @@
  *   1. sharpness: variance of the 4-neighbour Laplacian over the board's bounding box
  *      (Pech-Pacheco et al., "Diatom autofocusing in brightfield microscopy", ICPR 2000);
  *      candidates below half the median are dropped as blurred;
- *   2. near-duplicates (board centroid within 2 % of the image width, apparent scale
- *      within 5 %, tilt within 3 degrees of an already chosen view) are dropped;
+ *   2. near-duplicates (the board origin's image, from the affine fit board -> image,
+ *      within 2 % of the image size, pixels per metre within 5 %, tilt within 3 degrees
+ *      of an already chosen view) are dropped;
  *   3. greedy choice (as in coverage-driven capture tools): each step takes the view
  *      adding the most uncovered cells of an 8 x 6 image grid, then a new tilt bin (tilt
  *      of the board from the singular values of the affine map board -> image, which for
@@ -45,7 +48,8 @@ typedef struct kt_calib_board {
 } kt_calib_board;
 
 /* Parses a board spec (above). KT_ERR_PARSE naming the spec, the field and what was
- * expected; *out untouched on failure. */
+ * expected (an unknown tag family lists the known ones), KT_ERR_UNSUPPORTED for a known
+ * family other than tag36h11; *out untouched on failure. */
 kt_status kt_calib_board_parse(const char *spec, kt_calib_board *out);
 
 typedef struct kt_calibrate_run_options {
@@ -72,6 +76,7 @@ typedef struct kt_calib_frame {
     size_t input;          /* index into inputs */
     size_t frame;          /* frame index in a video, 0 for an image */
     size_t points;         /* correspondences found */
+    size_t foreign_tags;   /* AprilGrid: detected tags whose id is not on the board, ignored */
     double sharpness;      /* variance of the Laplacian over the board, gray levels^2 */
     double tilt;           /* radians, board tilt estimate */
     size_t new_cells;      /* grid cells it added when chosen */
@@ -83,6 +88,7 @@ typedef struct kt_calib_frame {
 typedef struct kt_calibrate_report {
     kt_calib_frame *frames; /* owned, every examined frame in input order */
     size_t frame_count, candidates, selected, rejected;
+    size_t foreign_tags;    /* sum over the frames */
     double coverage;        /* of the used views, 8 x 6 grid */
     int rounds;
 } kt_calibrate_report;
