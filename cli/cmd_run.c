@@ -83,6 +83,13 @@ int kt_cmd_run(int argc, char **argv)
         for (size_t k = 0; k < res.figures.character_count; ++k)
             KT_LOG_INFO("  %s/%s.glb  (foot sliding %.1f -> %.1f mm)", out, res.figures.character_names[k],
                         res.figures.sliding_before_mm[k], res.figures.sliding_after_mm[k]);
+        /* A rendered take knows its ground truth: say how close the run came to it. */
+        kt_pipeline_accuracy acc;
+        if (p.has_synth && kt_pipeline_accuracy_measure(out, &acc) == KT_OK)
+            KT_LOG_INFO("  vs truth: tag error mean %.1f mm p95 %.1f mm; joint angles RMS %.2f deg (swing %.2f deg, "
+                        "all joints %.2f deg); hands/feet %.2f cm mean %.2f cm max",
+                        acc.tag_error_mm, acc.tag_error_p95_mm, acc.joint_rms_deg, acc.joint_swing_rms_deg,
+                        acc.joint_all_rms_deg, acc.effector_mean_cm, acc.effector_max_cm);
     }
     kt_project_release(&p);
     return s == KT_OK ? KT_EXIT_OK : kt_cli_report_failure("run", s);

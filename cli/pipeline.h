@@ -176,7 +176,14 @@ kt_status kt_pipeline_track(const kt_track_job *job, double *tracked_fraction);
 typedef struct kt_pipeline_accuracy {
     double tag_error_mm;        /* mean distance of tracked tag centres from the truth */
     double tag_error_p95_mm;
-    double joint_rms_deg;       /* RMS over frames and joints of the local rotation error */
+    /* Joint angles: the angle of q_truth^-1 q_solved of each joint's local rotation (its
+     * rotation in its parent's frame; both skeletons are the humanoid template with
+     * identity rest rotations, the solve only rescales segments), RMS over frames. */
+    double joint_rms_deg;       /* over the bones that carry a tag (the observed ones) */
+    double joint_swing_rms_deg; /* the same without the twist about each bone's axis */
+    double joint_all_rms_deg;   /* over every joint, also shoulders, neck, toes (no tag) */
+    char worst_joint[KT_PROJECT_NAME_MAX]; /* observed joint with the largest RMS */
+    double worst_joint_rms_deg;
     double effector_mean_cm;    /* hands and feet, mean world distance */
     double effector_max_cm;
     size_t frames;

@@ -14,12 +14,9 @@
 #include "core/log.h"
 #include "datasets/bvh.h"
 #include "datasets/character.h"
-#include "datasets/gltf_read.h"
 #include "datasets/render.h"
 #include "retarget/actor_run.h"
-#include "retarget/bonemap.h"
-#include "retarget/export.h"
-#include "retarget/retarget.h"
+#include "retarget/retarget_files.h"
 
 int kt_pipeline__join(char *buf, const char *dir, const char *name)
 {
@@ -360,60 +357,43 @@ static kt_status kt__stage_actor(kt__run *r)
 
 /* ---- retarget ---------------------------------------------------------------------- */
 
-static json_t *kt__metrics(const kt_contact_metrics *m)
+/* Retargets actor.bvh onto character k (retarget/retarget_files.h: transfer, foot contacts
+ * held, per-clip figures) and writes <name>.glb, bvh/<name>/<take>.bvh, retarget_<name>.json. */
+static kt_status kt__retarget_one(kt__run *r, size_t k, const char *glb, const char *fig)
 {
-    return json_pack("{s:f, s:f, s:f, s:i}", "sliding_max_mm", 1e3 * m->sliding_max, "sliding_mean_mm",
-                     1e3 * m->sliding_mean, "penetration_mm", 1e3 * m->penetration, "intervals",
-                     (json_int_t)m->intervals);
-}
-
-/* Retargets actor.bvh onto character k and writes <name>.glb, <name>.bvh, retarget_<name>.json. */
-static kt_status kt__retarget_one(kt__run *r, size_t k, const char *glb, const char *bvh_out, const char *fig)
-{
-    char bvh[KT_PATH_MAX];
+    char bvh[KT_PATH_MAX], bdir[KT_PATH_MAX], rel[KT_PATH_MAX];
     kt__path(r, bvh, "actor.bvh");
-    kt_motion *actor = NULL, *out = NULL;
-    kt_gltf_character *ch = NULL;
-    kt_bonemap sm, tm;
-    kt_retarget_report rep;
+    snprintf(rel, sizeof rel, "bvh/%s", r->names[k]);
+    kt_status s = kt_pipeline_mkdirs(kt__path(r, bdir, rel));
+    kt_retarget_source src = {bvh, NULL, r->p->name};
+    kt_retarget_files_options o;
+    memset(&o, 0, sizeof o);
+    o.no_contacts = !r->p->contacts;
+    o.replace_animations = 1;
+    o.bvh_scale = KT_BVH_SCALE_DEFAULT; /* actor.bvh is written in centimetres */
+    o.bvh_dir = bdir;
+    kt_retarget_clip_report rep;
     memset(&rep, 0, sizeof rep);
-    int have_rep = 0;
-    kt_status s = kt_bvh_read(bvh, NULL, &actor);
     if (s == KT_OK)
-        s = kt_bonemap_auto(actor->skel, &sm, NULL);
-    if (s == KT_OK)
-        s = kt_gltf_read(r->sources[k], NULL, &ch);
-    if (s == KT_OK)
-        s = kt_bonemap_auto(ch->skeleton, &tm, NULL);
-    kt_retarget_options ro;
-    memset(&ro, 0, sizeof ro);
-    ro.contacts = r->p->contacts;
-    if (s == KT_OK) {
-        s = kt_retarget_run(actor, &sm, ch->skeleton, &tm, &ro, &out, &rep);
-        have_rep = s == KT_OK;
-    }
-    if (s == KT_OK) {
-        kt_export_clip clip = {r->p->name, out};
-        kt_export_options eo = kt_export_options_default();
-        s = kt_export_gltf(r->sources[k], ch, &clip, 1, &eo, glb);
-    }
-    if (s == KT_OK && kt_bvh_write(bvh_out, out, NULL) != KT_OK)
-        KT_LOG_WARN("retarget:%s: no BVH copy of the clip: %s", r->names[k], kt_status_detail());
-    if (s == KT_OK) {
-        KT_LOG_INFO("retarget:%s: %zu contacts, foot sliding %.1f -> %.1f mm (largest per contact), wrote %s",
-                    r->names[k], rep.contact_count, 1e3 * rep.before.sliding_max, 1e3 * rep.after.sliding_max, glb);
-        json_t *root = json_pack("{s:s, s:i, s:o, s:o, s:i, s:f}", "character", r->names[k], "contacts",
-                                 (json_int_t)rep.contact_count, "before", kt__metrics(&rep.before), "after",
-                                 kt__metrics(&rep.after), "unreachable_frames", (json_int_t)rep.unreachable_frames,
-                                 "hard_residual_max_mm", 1e3 * rep.hard_residual_max);
-        s = root ? kt_pipeline__write_json(fig, root) : kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory", fig);
-    }
-    if (have_rep)
-        kt_retarget_report_free(&rep);
-    kt_motion_destroy(out);
-    kt_gltf_character_destroy(ch);
-    kt_motion_destroy(actor);
-    return s;
+        s = kt_retarget_files(&src, 1, r->sources[k], &o, glb, &rep);
+    if (s != KT_OK)
+        return s;
+    KT_LOG_INFO("retarget:%s: %zu contacts, foot sliding %.1f -> %.1f mm (largest per contact), %.1f -> %.1f cm/s "
+                "(mean in contact), wrote %s",
+                r->names[k], rep.contacts, rep.sliding_before_mm, rep.sliding_after_mm, rep.sliding_speed_before,
+                rep.sliding_speed_after, glb);
+    json_t *root = json_pack("{s:s, s:s, s:i, s:f, s:i, s:i, s:{s:f, s:f, s:f}, s:{s:f, s:f, s:f}, s:{s:f, s:f, "
+                             "s:f}, s:i, s:f}",
+                             "character", r->names[k], "clip", rep.name, "frames", (json_int_t)rep.frames,
+                             "frame_rate", rep.frame_rate, "bones_mapped", (json_int_t)rep.bones_mapped, "contacts",
+                             (json_int_t)rep.contacts, "before", "sliding_max_mm", rep.sliding_before_mm,
+                             "sliding_speed_cm_s", rep.sliding_speed_before, "penetration_mm",
+                             rep.penetration_before_mm, "after", "sliding_max_mm", rep.sliding_after_mm,
+                             "sliding_speed_cm_s", rep.sliding_speed_after, "penetration_mm",
+                             rep.penetration_after_mm, "direction_deg", "mean", rep.direction_mean_deg, "p95",
+                             rep.direction_p95_deg, "max", rep.direction_max_deg, "unreachable_frames",
+                             (json_int_t)rep.unreachable_frames, "seconds", rep.seconds);
+    return root ? kt_pipeline__write_json(fig, root) : kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory", fig);
 }
 
 static kt_status kt__characters(kt__run *r)
@@ -470,7 +450,7 @@ static kt_status kt__stage_retarget(kt__run *r, size_t k)
     kt__path(r, bvh, "actor.bvh");
     snprintf(rel, sizeof rel, "%s.glb", r->names[k]);
     kt__path(r, glb, rel);
-    snprintf(rel, sizeof rel, "%s.bvh", r->names[k]);
+    snprintf(rel, sizeof rel, "bvh/%s/%s.bvh", r->names[k], r->p->name);
     kt__path(r, out_bvh, rel);
     snprintf(rel, sizeof rel, "retarget_%s.json", r->names[k]);
     kt__path(r, fig, rel);
@@ -482,9 +462,9 @@ static kt_status kt__stage_retarget(kt__run *r, size_t k)
         s = kt_stamp_add_file(&st, "character", r->sources[k]);
     kt_stamp_add_option(&st, "contacts", "%d", r->p->contacts);
     kt_stamp_add_option(&st, "clip", "%s", r->p->name);
-    const char *outs[] = {glb, fig};
-    if (s == KT_OK && !kt__up_to_date(r, sr, &st, stamp_path, outs, 2)) {
-        s = kt__retarget_one(r, k, glb, out_bvh, fig);
+    const char *outs[] = {glb, out_bvh, fig};
+    if (s == KT_OK && !kt__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
+        s = kt__retarget_one(r, k, glb, fig);
         if (s == KT_OK)
             s = kt__done(r, sr, &st, stamp_path);
     }
@@ -633,7 +613,7 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
             tags = 0;
         }
         for (size_t k = 0; k < r->p->character_count; ++k) {
-            snprintf(rel, sizeof rel, "%s.bvh", r->names[k]);
+            snprintf(rel, sizeof rel, "bvh/%s/%s.bvh", r->names[k], r->p->name);
             if (kt_bvh_read(kt__path(r, path, rel), NULL, &targets[k]) == KT_OK) {
                 tm[nt].name = r->names[k];
                 tm[nt].motion = targets[k];
