@@ -58,6 +58,7 @@ static kt_status kt__demo_project(kt_project *p)
     p->synth_height = 540;
     p->synth_noise = 2.0;
     p->synth_seed = 7;
+    p->overlay = 1; /* the report's thumbnails come from the overlay videos */
     p->character_count = 2;
     p->characters[0] = strdup("builtin:tall");
     p->characters[1] = strdup("builtin:stocky");
@@ -102,15 +103,19 @@ int kt_cmd_demo(int argc, char **argv)
         printf("  stages: %zu ran, %zu up to date; wall time %.1f s\n", res.ran, res.skipped, kt__now() - t0);
         printf("  tracking:   %.1f %% of tag-frames tracked; tag position error mean %.1f mm, p95 %.1f mm\n",
                100.0 * f->tracked_fraction, acc.tag_error_mm, acc.tag_error_p95_mm);
-        printf("  actor:      marker RMS %.1f mm (calibration %.1f mm); vs truth: joint angles RMS %.2f deg, "
-               "hands/feet %.2f cm mean, %.2f cm max\n",
-               f->marker_rms_mm, f->calibration_rms_mm, acc.joint_rms_deg, acc.effector_mean_cm, acc.effector_max_cm);
+        printf("  actor:      marker RMS %.1f mm (calibration %.1f mm); vs truth: joint angles RMS %.2f deg over the "
+               "tagged bones (%.2f deg without twist, %.2f deg over all joints; worst %s %.1f deg), hands/feet "
+               "%.2f cm mean, %.2f cm max\n",
+               f->marker_rms_mm, f->calibration_rms_mm, acc.joint_rms_deg, acc.joint_swing_rms_deg,
+               acc.joint_all_rms_deg, acc.worst_joint, acc.worst_joint_rms_deg, acc.effector_mean_cm,
+               acc.effector_max_cm);
         for (size_t k = 0; k < f->character_count; ++k)
             printf("  %-10s  foot sliding %.1f mm before, %.2f mm after the contact solve (%zu contacts) -> "
                    "%s/%s.glb\n",
                    f->character_names[k], f->sliding_before_mm[k], f->sliding_after_mm[k], f->contacts[k], out,
                    f->character_names[k]);
-        printf("  outputs:    %s/ (synth/ videos and truth, tracks, actor.bvh, *.glb, report.html, summary.json)\n",
+        printf("  outputs:    %s/ (synth/ videos and truth, tracks, overlay/, actor.bvh, *.glb, bvh/, report.html, "
+               "summary.json)\n",
                out);
     }
     kt_project_release(&p);

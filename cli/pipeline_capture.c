@@ -66,22 +66,14 @@ kt_status kt_pipeline__synth_motion(const kt_project *p, kt_motion **out)
     return s;
 }
 
-/* The centre of the hips' horizontal path over m and its largest distance from it: the
- * default rig looks at the centre and stands far enough that the whole body stays in frame. */
-static kt_vec3 kt__path_centre(const kt_motion *m, double *extent)
+/* The hips' world position half way through m: the default rig looks there. */
+static kt_vec3 kt__mid_root(const kt_motion *m)
 {
-    kt_vec3 c = kt_vec3_make(0.0, 0.9, 0.0);
-    *extent = 0.0;
+    kt_vec3 c = kt_vec3_make(0.0, 0.95, 0.0);
     kt_xform *w = malloc(m->skel->joint_count * sizeof *w);
-    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-    for (size_t f = 0; w && f < m->frame_count; ++f) {
-        kt_fk_run(m->skel, kt_motion_pose_const(m, f), w);
-        lo[0] = fmin(lo[0], w[0].t.x), hi[0] = fmax(hi[0], w[0].t.x);
-        lo[1] = fmin(lo[1], w[0].t.z), hi[1] = fmax(hi[1], w[0].t.z);
-    }
     if (w && m->frame_count) {
-        c = kt_vec3_make(0.5 * (lo[0] + hi[0]), 0.9, 0.5 * (lo[1] + hi[1]));
-        *extent = 0.5 * hypot(hi[0] - lo[0], hi[1] - lo[1]);
+        kt_fk_run(m->skel, kt_motion_pose_const(m, m->frame_count / 2), w);
+        c = kt_vec3_make(w[0].t.x, 0.95, w[0].t.z);
     }
     free(w);
     return c;
@@ -93,22 +85,15 @@ kt_status kt_pipeline__synth_cameras(const kt_project *p, const kt_motion *m, kt
         return kt_render_rig_read(p->synth_rig, cams, KT_PROJECT_MAX_CAMERAS, count);
     kt_render_rig_options ro;
     memset(&ro, 0, sizeof ro);
-    ro.width = p->synth_width ? p->synth_width : 640;
-    ro.height = p->synth_height ? p->synth_height : 360;
-    /* Frame the whole take: at its closest to a camera (the rig's radius less the hips'
-     * largest distance from the path's centre) the actor, feet to head with a margin
-     * (2.0 m about 0.9 m), must fit the vertical field of view, else the feet and head
-     * leave the image and their tags are lost. The cameras sit at mid-body height so
-     * the margin is the same above and below. */
-    double extent = 0.0;
-    ro.hfov_deg = 60.0;
-    ro.target = kt__path_centre(m, &extent);
-    double vhalf = atan(tan(0.5 * ro.hfov_deg * KT_PI / 180.0) * (double)ro.height / (double)ro.width);
-    ro.radius = 1.0 / tan(vhalf) + extent;
-    ro.camera_height = 0.9;
-    /* Diagonal views (45 deg off the walking direction) see the front or back and a side
-     * of the body from every camera. */
-    ro.start_deg = 45.0;
+    ro.width = p->synth_width;
+    ro.height = p->synth_height;
+    /* A closer, narrower rig than the renderer's default: 6 cm tags are ~25 px at 960x540,
+     * above the size the detector finds reliably (docs/capture.md). */
+    ro.hfov_deg = 50.0;
+    ro.radius = 2.6;
+    ro.camera_height = 1.3;
+    ro.start_deg = 30.0;
+    ro.target = kt__mid_root(m);
     size_t n = p->synth_cameras ? p->synth_cameras : 2;
     kt_status s = kt_render_rig_default(n, &ro, cams);
     if (s == KT_OK)

@@ -9,6 +9,7 @@
 
 #include "cli/pipeline.h"
 #include "cli/pipeline_internal.h"
+#include "cli/pipeline_report.h"
 #include "cli/report.h"
 #include "core/atomic_file.h"
 #include "core/log.h"
@@ -576,6 +577,7 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
             s = kt_stamp_add_file(&st, "retarget", kt__path(r, path, rel));
     }
     kt_stamp_add_option(&st, "assets", "%s", kt_report_assets_dir());
+    kt_stamp_add_option(&st, "overlay", "%d synth %d", r->p->overlay, r->p->has_synth);
     const char *outs[] = {html};
     if (s != KT_OK || kt__up_to_date(r, sr, &st, stamp_path, outs, 1)) {
         kt_stamp_free(&st);
@@ -588,8 +590,13 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
     double *rms = NULL, *mx = NULL;
     uint8_t *vis = NULL;
     int *ids = NULL;
-    char lines[16][128];
-    kt_report_line summary[16];
+    char lines[24][160];
+    kt_report_line summary[24];
+    kt_pipeline__feet feet;
+    memset(&feet, 0, sizeof feet);
+    char thumb_paths[8][KT_PATH_MAX], thumb_caps[8][64];
+    kt_report_thumbnail thumbs[8];
+    size_t nthumb = 0;
     size_t nl = 0, nt = 0, tags = 0;
     s = kt_pipeline__read_json(kt__path(r, path, "track.json"), &tj);
     if (s == KT_OK)
@@ -635,9 +642,43 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
         KT__LINE("actor marker RMS", "%.1f mm", fg->marker_rms_mm);
         if (isfinite(fg->calibration_rms_mm))
             KT__LINE("calibration RMS", "%.1f mm", fg->calibration_rms_mm);
-        for (size_t k = 0; k < fg->character_count && nl < 16; ++k)
+        for (size_t k = 0; k < fg->character_count && nl < 20; ++k)
             KT__LINE(fg->character_names[k], "foot sliding %.1f -> %.1f mm, %zu contacts", fg->sliding_before_mm[k],
                      fg->sliding_after_mm[k], fg->contacts[k]);
+        kt_pipeline_accuracy acc;
+        if (r->p->has_synth && kt_pipeline_accuracy_measure(r->dir, &acc) == KT_OK) {
+            KT__LINE("vs truth: tag position error", "%.1f mm mean, %.1f mm p95", acc.tag_error_mm,
+                     acc.tag_error_p95_mm);
+            KT__LINE("vs truth: joint angles RMS", "%.2f deg tagged bones (%.2f deg without twist; %.2f deg all "
+                     "joints; worst %s %.1f deg)", acc.joint_rms_deg, acc.joint_swing_rms_deg, acc.joint_all_rms_deg,
+                     acc.worst_joint, acc.worst_joint_rms_deg);
+            KT__LINE("vs truth: hands and feet", "%.2f cm mean, %.2f cm max", acc.effector_mean_cm,
+                     acc.effector_max_cm);
+        }
+        /* Foot traces of the first character; a failure leaves the section out. */
+        char abvh[KT_PATH_MAX], tbvh[KT_PATH_MAX];
+        snprintf(rel, sizeof rel, "bvh/%s/%s.bvh", r->names[0], r->p->name);
+        if (kt_pipeline__report_feet(kt__path(r, abvh, "actor.bvh"), r->sources[0], kt__path(r, tbvh, rel),
+                                     &feet) != KT_OK)
+            KT_LOG_WARN("report: no foot traces: %s", kt_status_detail());
+        /* Thumbnails: two frames of each of the first four overlay videos. */
+        for (size_t c = 0; r->p->overlay && c < r->camera_count && c < 4; ++c) {
+            char vid[KT_PATH_MAX], prefix[KT_PATH_MAX], d[KT_PATH_MAX];
+            snprintf(rel, sizeof rel, "overlay/cam%zu_overlay.avi", c);
+            kt__path(r, vid, rel);
+            snprintf(rel, sizeof rel, "thumbnails/cam%zu_", c);
+            kt__path(r, prefix, rel);
+            size_t got = 0;
+            if (kt_pipeline_mkdirs(kt__path(r, d, "thumbnails")) != KT_OK ||
+                kt_pipeline__grab_thumbnails(vid, prefix, 2, &got) != KT_OK)
+                KT_LOG_WARN("report: no thumbnails of camera %zu: %s", c, kt_status_detail());
+            for (size_t i = 0; i < got && nthumb < 8; ++i, ++nthumb) {
+                snprintf(thumb_paths[nthumb], KT_PATH_MAX, "%s%zu.png", prefix, i);
+                snprintf(thumb_caps[nthumb], sizeof thumb_caps[nthumb], "camera %zu, overlay frame %zu of 2", c, i + 1);
+                thumbs[nthumb].path = thumb_paths[nthumb];
+                thumbs[nthumb].caption = thumb_caps[nthumb];
+            }
+        }
 #undef KT__LINE
         char glb[KT_PATH_MAX];
         snprintf(rel, sizeof rel, "%s.glb", r->names[0]);
@@ -660,6 +701,10 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
         rp.target_count = nt;
         rp.summary = summary;
         rp.summary_count = nl;
+        rp.feet = feet.count ? feet.feet : NULL;
+        rp.foot_count = feet.count;
+        rp.thumbnails = nthumb ? thumbs : NULL;
+        rp.thumbnail_count = nthumb;
         rp.glb_path = glb;
         rp.clip_name = r->p->name;
         s = kt_report_write(&rp, html);
@@ -673,6 +718,7 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
     }
     if (s == KT_OK)
         s = kt__done(r, sr, &st, stamp_path);
+    kt_pipeline__feet_release(&feet);
     for (size_t k = 0; k < KT_PROJECT_MAX_CHARACTERS; ++k)
         kt_motion_destroy(targets[k]);
     kt_motion_destroy(actor);

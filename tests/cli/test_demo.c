@@ -71,6 +71,26 @@ KT_TEST(demo_runs_the_pipeline_and_reuses_it)
                                           "stocky.glb", "report.html", "summary.json"};
     for (size_t i = 0; i < sizeof outputs / sizeof outputs[0]; ++i)
         KT_ASSERT_MSG(exists(dir, outputs[i]), "%s/%s missing", dir, outputs[i]);
+    /* every section of the report is filled (the page itself is opened headless in test_report.c) */
+    char html[700];
+    snprintf(html, sizeof html, "%s/report.html", dir);
+    FILE *f = fopen(html, "rb");
+    KT_ASSERT(f);
+    if (f) {
+        static char page[1 << 23];
+        size_t n = fread(page, 1, sizeof page - 1, f);
+        page[n] = '\0';
+        fclose(f);
+        static const char *const ids[] = {"id=\"summary\"", "id=\"plot-residuals\"", "id=\"plot-visibility\"",
+                                          "id=\"plot-angle-hip\"", "id=\"plot-angle-knee\"",
+                                          "id=\"plot-angle-shoulder\"", "id=\"plot-angle-elbow\"",
+                                          "id=\"plot-contacts\"", "id=\"plot-foot-height\"",
+                                          "id=\"plot-foot-slide\"", "id=\"thumbnails\"", "id=\"viewer\"",
+                                          "vs truth: joint angles RMS", "foot sliding"};
+        for (size_t i = 0; i < sizeof ids / sizeof ids[0]; ++i)
+            KT_ASSERT_MSG(strstr(page, ids[i]), "report.html has no %s", ids[i]);
+    }
+    KT_ASSERT(exists(dir, "thumbnails/cam0_0.png") && exists(dir, "overlay/cam0_overlay.avi"));
     KT_ASSERT(run(cmd, buf, sizeof buf) == 0);
     KT_ASSERT_MSG(strstr(buf, "0 ran, 6 up to date"), "second run: %s", buf);
 }

@@ -47,10 +47,10 @@ static void setup(int *kt__failed)
 }
 
 /* Bounds: measured on the demo's take (2 cameras at 960x540, 2 s walk, noise 2): tag error
- * 10.6 mm mean, joint-angle RMS 17.9 deg, hands/feet 8.7 cm mean; the bounds leave ~40 %
- * for other machines' codec rounding. These are far from the aim (a few degrees): with two
- * cameras only 44 % of tag-frames are tracked and the solve's worst frames are off by
- * decimetres; see the report. */
+ * 10.6 mm mean, joint-angle RMS over the tagged bones 17.4 deg (15.1 deg without twist,
+ * 17.9 deg over all joints), hands/feet 8.65 cm mean; the bounds leave ~25 % for other
+ * machines' codec rounding. The aim is a few mm, a few degrees and 1-2 cm: with two opposite
+ * cameras no tag is seen twice and the feet leave the image (docs/pipeline.md). */
 KT_TEST(actor_matches_the_truth)
 {
     setup(kt__failed);
@@ -62,9 +62,13 @@ KT_TEST(actor_matches_the_truth)
            "%.2f cm max %.2f cm\n",
            a.frames, a.tag_error_mm, a.tag_error_p95_mm, a.joint_rms_deg, a.effector_mean_cm, a.effector_max_cm);
     KT_ASSERT(a.frames == 61);
-    KT_ASSERT(a.tag_error_mm < 15.0);
-    KT_ASSERT(a.joint_rms_deg < 25.0);
-    KT_ASSERT(a.effector_mean_cm < 12.0);
+    printf("accuracy: joint angles without twist %.2f deg, all joints %.2f deg, worst %s %.1f deg\n",
+           a.joint_swing_rms_deg, a.joint_all_rms_deg, a.worst_joint, a.worst_joint_rms_deg);
+    KT_ASSERT(a.tag_error_mm < 13.0);
+    KT_ASSERT(a.joint_rms_deg < 22.0);
+    KT_ASSERT(a.joint_swing_rms_deg <= a.joint_rms_deg + 1e-9);
+    KT_ASSERT(a.joint_all_rms_deg < 22.0);
+    KT_ASSERT(a.effector_mean_cm < 11.0);
 }
 
 static int stage_state(const kt_pipeline_result *r, const char *name)
