@@ -9,17 +9,15 @@
 
 #include "cli/pipeline.h"
 #include "cli/pipeline_internal.h"
+#include "cli/pipeline_report.h"
 #include "cli/report.h"
 #include "core/atomic_file.h"
 #include "core/log.h"
 #include "datasets/bvh.h"
 #include "datasets/character.h"
-#include "datasets/gltf_read.h"
 #include "datasets/render.h"
 #include "retarget/actor_run.h"
-#include "retarget/bonemap.h"
-#include "retarget/export.h"
-#include "retarget/retarget.h"
+#include "retarget/retarget_files.h"
 
 int kt_pipeline__join(char *buf, const char *dir, const char *name)
 {
@@ -360,60 +358,43 @@ static kt_status kt__stage_actor(kt__run *r)
 
 /* ---- retarget ---------------------------------------------------------------------- */
 
-static json_t *kt__metrics(const kt_contact_metrics *m)
+/* Retargets actor.bvh onto character k (retarget/retarget_files.h: transfer, foot contacts
+ * held, per-clip figures) and writes <name>.glb, bvh/<name>/<take>.bvh, retarget_<name>.json. */
+static kt_status kt__retarget_one(kt__run *r, size_t k, const char *glb, const char *fig)
 {
-    return json_pack("{s:f, s:f, s:f, s:i}", "sliding_max_mm", 1e3 * m->sliding_max, "sliding_mean_mm",
-                     1e3 * m->sliding_mean, "penetration_mm", 1e3 * m->penetration, "intervals",
-                     (json_int_t)m->intervals);
-}
-
-/* Retargets actor.bvh onto character k and writes <name>.glb, <name>.bvh, retarget_<name>.json. */
-static kt_status kt__retarget_one(kt__run *r, size_t k, const char *glb, const char *bvh_out, const char *fig)
-{
-    char bvh[KT_PATH_MAX];
+    char bvh[KT_PATH_MAX], bdir[KT_PATH_MAX], rel[KT_PATH_MAX];
     kt__path(r, bvh, "actor.bvh");
-    kt_motion *actor = NULL, *out = NULL;
-    kt_gltf_character *ch = NULL;
-    kt_bonemap sm, tm;
-    kt_retarget_report rep;
+    snprintf(rel, sizeof rel, "bvh/%s", r->names[k]);
+    kt_status s = kt_pipeline_mkdirs(kt__path(r, bdir, rel));
+    kt_retarget_source src = {bvh, NULL, r->p->name};
+    kt_retarget_files_options o;
+    memset(&o, 0, sizeof o);
+    o.no_contacts = !r->p->contacts;
+    o.replace_animations = 1;
+    o.bvh_scale = KT_BVH_SCALE_DEFAULT; /* actor.bvh is written in centimetres */
+    o.bvh_dir = bdir;
+    kt_retarget_clip_report rep;
     memset(&rep, 0, sizeof rep);
-    int have_rep = 0;
-    kt_status s = kt_bvh_read(bvh, NULL, &actor);
     if (s == KT_OK)
-        s = kt_bonemap_auto(actor->skel, &sm, NULL);
-    if (s == KT_OK)
-        s = kt_gltf_read(r->sources[k], NULL, &ch);
-    if (s == KT_OK)
-        s = kt_bonemap_auto(ch->skeleton, &tm, NULL);
-    kt_retarget_options ro;
-    memset(&ro, 0, sizeof ro);
-    ro.contacts = r->p->contacts;
-    if (s == KT_OK) {
-        s = kt_retarget_run(actor, &sm, ch->skeleton, &tm, &ro, &out, &rep);
-        have_rep = s == KT_OK;
-    }
-    if (s == KT_OK) {
-        kt_export_clip clip = {r->p->name, out};
-        kt_export_options eo = kt_export_options_default();
-        s = kt_export_gltf(r->sources[k], ch, &clip, 1, &eo, glb);
-    }
-    if (s == KT_OK && kt_bvh_write(bvh_out, out, NULL) != KT_OK)
-        KT_LOG_WARN("retarget:%s: no BVH copy of the clip: %s", r->names[k], kt_status_detail());
-    if (s == KT_OK) {
-        KT_LOG_INFO("retarget:%s: %zu contacts, foot sliding %.1f -> %.1f mm (largest per contact), wrote %s",
-                    r->names[k], rep.contact_count, 1e3 * rep.before.sliding_max, 1e3 * rep.after.sliding_max, glb);
-        json_t *root = json_pack("{s:s, s:i, s:o, s:o, s:i, s:f}", "character", r->names[k], "contacts",
-                                 (json_int_t)rep.contact_count, "before", kt__metrics(&rep.before), "after",
-                                 kt__metrics(&rep.after), "unreachable_frames", (json_int_t)rep.unreachable_frames,
-                                 "hard_residual_max_mm", 1e3 * rep.hard_residual_max);
-        s = root ? kt_pipeline__write_json(fig, root) : kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory", fig);
-    }
-    if (have_rep)
-        kt_retarget_report_free(&rep);
-    kt_motion_destroy(out);
-    kt_gltf_character_destroy(ch);
-    kt_motion_destroy(actor);
-    return s;
+        s = kt_retarget_files(&src, 1, r->sources[k], &o, glb, &rep);
+    if (s != KT_OK)
+        return s;
+    KT_LOG_INFO("retarget:%s: %zu contacts, foot sliding %.1f -> %.1f mm (largest per contact), %.1f -> %.1f cm/s "
+                "(mean in contact), wrote %s",
+                r->names[k], rep.contacts, rep.sliding_before_mm, rep.sliding_after_mm, rep.sliding_speed_before,
+                rep.sliding_speed_after, glb);
+    json_t *root = json_pack("{s:s, s:s, s:i, s:f, s:i, s:i, s:{s:f, s:f, s:f}, s:{s:f, s:f, s:f}, s:{s:f, s:f, "
+                             "s:f}, s:i, s:f}",
+                             "character", r->names[k], "clip", rep.name, "frames", (json_int_t)rep.frames,
+                             "frame_rate", rep.frame_rate, "bones_mapped", (json_int_t)rep.bones_mapped, "contacts",
+                             (json_int_t)rep.contacts, "before", "sliding_max_mm", rep.sliding_before_mm,
+                             "sliding_speed_cm_s", rep.sliding_speed_before, "penetration_mm",
+                             rep.penetration_before_mm, "after", "sliding_max_mm", rep.sliding_after_mm,
+                             "sliding_speed_cm_s", rep.sliding_speed_after, "penetration_mm",
+                             rep.penetration_after_mm, "direction_deg", "mean", rep.direction_mean_deg, "p95",
+                             rep.direction_p95_deg, "max", rep.direction_max_deg, "unreachable_frames",
+                             (json_int_t)rep.unreachable_frames, "seconds", rep.seconds);
+    return root ? kt_pipeline__write_json(fig, root) : kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory", fig);
 }
 
 static kt_status kt__characters(kt__run *r)
@@ -470,7 +451,7 @@ static kt_status kt__stage_retarget(kt__run *r, size_t k)
     kt__path(r, bvh, "actor.bvh");
     snprintf(rel, sizeof rel, "%s.glb", r->names[k]);
     kt__path(r, glb, rel);
-    snprintf(rel, sizeof rel, "%s.bvh", r->names[k]);
+    snprintf(rel, sizeof rel, "bvh/%s/%s.bvh", r->names[k], r->p->name);
     kt__path(r, out_bvh, rel);
     snprintf(rel, sizeof rel, "retarget_%s.json", r->names[k]);
     kt__path(r, fig, rel);
@@ -482,9 +463,9 @@ static kt_status kt__stage_retarget(kt__run *r, size_t k)
         s = kt_stamp_add_file(&st, "character", r->sources[k]);
     kt_stamp_add_option(&st, "contacts", "%d", r->p->contacts);
     kt_stamp_add_option(&st, "clip", "%s", r->p->name);
-    const char *outs[] = {glb, fig};
-    if (s == KT_OK && !kt__up_to_date(r, sr, &st, stamp_path, outs, 2)) {
-        s = kt__retarget_one(r, k, glb, out_bvh, fig);
+    const char *outs[] = {glb, out_bvh, fig};
+    if (s == KT_OK && !kt__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
+        s = kt__retarget_one(r, k, glb, fig);
         if (s == KT_OK)
             s = kt__done(r, sr, &st, stamp_path);
     }
@@ -596,6 +577,7 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
             s = kt_stamp_add_file(&st, "retarget", kt__path(r, path, rel));
     }
     kt_stamp_add_option(&st, "assets", "%s", kt_report_assets_dir());
+    kt_stamp_add_option(&st, "overlay", "%d synth %d", r->p->overlay, r->p->has_synth);
     const char *outs[] = {html};
     if (s != KT_OK || kt__up_to_date(r, sr, &st, stamp_path, outs, 1)) {
         kt_stamp_free(&st);
@@ -608,8 +590,13 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
     double *rms = NULL, *mx = NULL;
     uint8_t *vis = NULL;
     int *ids = NULL;
-    char lines[16][128];
-    kt_report_line summary[16];
+    char lines[24][160];
+    kt_report_line summary[24];
+    kt_pipeline__feet feet;
+    memset(&feet, 0, sizeof feet);
+    char thumb_paths[8][KT_PATH_MAX], thumb_caps[8][64];
+    kt_report_thumbnail thumbs[8];
+    size_t nthumb = 0;
     size_t nl = 0, nt = 0, tags = 0;
     s = kt_pipeline__read_json(kt__path(r, path, "track.json"), &tj);
     if (s == KT_OK)
@@ -633,7 +620,7 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
             tags = 0;
         }
         for (size_t k = 0; k < r->p->character_count; ++k) {
-            snprintf(rel, sizeof rel, "%s.bvh", r->names[k]);
+            snprintf(rel, sizeof rel, "bvh/%s/%s.bvh", r->names[k], r->p->name);
             if (kt_bvh_read(kt__path(r, path, rel), NULL, &targets[k]) == KT_OK) {
                 tm[nt].name = r->names[k];
                 tm[nt].motion = targets[k];
@@ -655,9 +642,43 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
         KT__LINE("actor marker RMS", "%.1f mm", fg->marker_rms_mm);
         if (isfinite(fg->calibration_rms_mm))
             KT__LINE("calibration RMS", "%.1f mm", fg->calibration_rms_mm);
-        for (size_t k = 0; k < fg->character_count && nl < 16; ++k)
+        for (size_t k = 0; k < fg->character_count && nl < 20; ++k)
             KT__LINE(fg->character_names[k], "foot sliding %.1f -> %.1f mm, %zu contacts", fg->sliding_before_mm[k],
                      fg->sliding_after_mm[k], fg->contacts[k]);
+        kt_pipeline_accuracy acc;
+        if (r->p->has_synth && kt_pipeline_accuracy_measure(r->dir, &acc) == KT_OK) {
+            KT__LINE("vs truth: tag position error", "%.1f mm mean, %.1f mm p95", acc.tag_error_mm,
+                     acc.tag_error_p95_mm);
+            KT__LINE("vs truth: joint angles RMS", "%.2f deg tagged bones (%.2f deg without twist; %.2f deg all "
+                     "joints; worst %s %.1f deg)", acc.joint_rms_deg, acc.joint_swing_rms_deg, acc.joint_all_rms_deg,
+                     acc.worst_joint, acc.worst_joint_rms_deg);
+            KT__LINE("vs truth: hands and feet", "%.2f cm mean, %.2f cm max", acc.effector_mean_cm,
+                     acc.effector_max_cm);
+        }
+        /* Foot traces of the first character; a failure leaves the section out. */
+        char abvh[KT_PATH_MAX], tbvh[KT_PATH_MAX];
+        snprintf(rel, sizeof rel, "bvh/%s/%s.bvh", r->names[0], r->p->name);
+        if (kt_pipeline__report_feet(kt__path(r, abvh, "actor.bvh"), r->sources[0], kt__path(r, tbvh, rel),
+                                     &feet) != KT_OK)
+            KT_LOG_WARN("report: no foot traces: %s", kt_status_detail());
+        /* Thumbnails: two frames of each of the first four overlay videos. */
+        for (size_t c = 0; r->p->overlay && c < r->camera_count && c < 4; ++c) {
+            char vid[KT_PATH_MAX], prefix[KT_PATH_MAX], d[KT_PATH_MAX];
+            snprintf(rel, sizeof rel, "overlay/cam%zu_overlay.avi", c);
+            kt__path(r, vid, rel);
+            snprintf(rel, sizeof rel, "thumbnails/cam%zu_", c);
+            kt__path(r, prefix, rel);
+            size_t got = 0;
+            if (kt_pipeline_mkdirs(kt__path(r, d, "thumbnails")) != KT_OK ||
+                kt_pipeline__grab_thumbnails(vid, prefix, 2, &got) != KT_OK)
+                KT_LOG_WARN("report: no thumbnails of camera %zu: %s", c, kt_status_detail());
+            for (size_t i = 0; i < got && nthumb < 8; ++i, ++nthumb) {
+                snprintf(thumb_paths[nthumb], KT_PATH_MAX, "%s%zu.png", prefix, i);
+                snprintf(thumb_caps[nthumb], sizeof thumb_caps[nthumb], "camera %zu, overlay frame %zu of 2", c, i + 1);
+                thumbs[nthumb].path = thumb_paths[nthumb];
+                thumbs[nthumb].caption = thumb_caps[nthumb];
+            }
+        }
 #undef KT__LINE
         char glb[KT_PATH_MAX];
         snprintf(rel, sizeof rel, "%s.glb", r->names[0]);
@@ -680,6 +701,10 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
         rp.target_count = nt;
         rp.summary = summary;
         rp.summary_count = nl;
+        rp.feet = feet.count ? feet.feet : NULL;
+        rp.foot_count = feet.count;
+        rp.thumbnails = nthumb ? thumbs : NULL;
+        rp.thumbnail_count = nthumb;
         rp.glb_path = glb;
         rp.clip_name = r->p->name;
         s = kt_report_write(&rp, html);
@@ -693,6 +718,7 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
     }
     if (s == KT_OK)
         s = kt__done(r, sr, &st, stamp_path);
+    kt_pipeline__feet_release(&feet);
     for (size_t k = 0; k < KT_PROJECT_MAX_CHARACTERS; ++k)
         kt_motion_destroy(targets[k]);
     kt_motion_destroy(actor);
