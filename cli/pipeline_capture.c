@@ -4,6 +4,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <jansson.h>
 
@@ -103,9 +105,9 @@ kt_status kt_pipeline__synth_cameras(const kt_project *p, const kt_motion *m, kt
 
 kt_status kt_pipeline_synth(const kt_project *p, const char *dir)
 {
-    kt_status s = kt_pipeline_mkdirs(dir);
-    if (s != KT_OK)
-        return s;
+    kt_status s = KT_OK;
+    struct stat before;
+    const int existed = stat(dir, &before) == 0;
     kt_motion *m = NULL;
     kt_markerset *ms = NULL;
     kt_camera cams[KT_PROJECT_MAX_CAMERAS];
@@ -126,6 +128,10 @@ kt_status kt_pipeline_synth(const kt_project *p, const char *dir)
     ro.blur_samples = p->synth_blur;
     if (ro.blur_samples > 1)
         ro.exposure = 0.2;
+    /* The folder is made only once every input has been read, and removed again (when this
+     * call made it and it is still empty) on failure, so a bad input leaves nothing. */
+    if (s == KT_OK)
+        s = kt_pipeline_mkdirs(dir);
     if (s == KT_OK) {
         KT_LOG_INFO("synth: rendering %zu camera%s x %zu frames at %dx%d into %s", n, n == 1 ? "" : "s",
                     m->frame_count, cams[0].width, cams[0].height, dir);
@@ -135,6 +141,8 @@ kt_status kt_pipeline_synth(const kt_project *p, const char *dir)
         s = kt_markerset_write(ms, path);
     if (s == KT_OK && kt_pipeline__join(path, dir, "rig.json"))
         s = kt_render_rig_write(path, cams, n);
+    if (s != KT_OK && !existed)
+        rmdir(dir); /* fails, as it should, when anything was written into it */
     kt_markerset_destroy(ms);
     kt_motion_destroy(m);
     return s;
