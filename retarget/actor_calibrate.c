@@ -12,6 +12,12 @@
 #include "retarget/actor_calibrate_internal.h"
 #include "solver/fk.h"
 
+/* actor_solve.h's default natural_weight. */
+#define KT__NATURAL_WEIGHT_DEFAULT 0.01
+/* rad (m for prismatic DoFs) beyond a limit that costs as much as one position sigma
+ * (0.57 deg; the penalty grows with its square beyond, actor_calibrate_ceres.cc). */
+#define KT__LIMIT_SIGMA 1e-2
+
 static double kt__now(void)
 {
     struct timespec ts;
@@ -242,6 +248,13 @@ kt_status kt_actor_calibrate(const kt_marker_tracks *tracks, const kt_markerset 
     p.group_count = ngroups;
     p.scales = scales;
     p.sw_scale = 1.0 / o.scale_sigma;
+    /* The per-frame solve's natural-pose term and joint limits (actor_solve.h), so the
+     * window poses are ones the solve can reach on the calibrated actor. */
+    {
+        double nat = o.solve.natural_weight == 0.0 ? KT__NATURAL_WEIGHT_DEFAULT : o.solve.natural_weight;
+        p.sw_natural = nat > 0.0 ? sqrt(nat) : 0.0;
+        p.sw_limit = o.solve.ik.ignore_limits ? 0.0 : 1.0 / KT__LIMIT_SIGMA;
+    }
     p.fix_scales = o.fix_scales;
     p.frame_count = nwin;
     p.poses = poses;

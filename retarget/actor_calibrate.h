@@ -16,7 +16,14 @@
  *             functions); weak priors (s - 1) / scale_sigma, (t - t0) / offset_sigma and
  *             rotvec(q q0^-1) / rotation_sigma, which hold the directions the window
  *             does not observe (a marker's offset along an axis the bone never turns
- *             about) near the template and the markerset;
+ *             about) near the template and the markerset; and per frame the per-frame
+ *             solve's own pose terms (options.solve): its natural-pose prior
+ *             sqrt(natural_weight) * tangent(pose) and its joint limits as a penalty on
+ *             the excess beyond each limit (none when solve.ik.ignore_limits). Without
+ *             them the window settles on poses the per-frame solve cannot take (on
+ *             OpenSim's walk: the marker-less spine joints trading +-40 deg, knees
+ *             hyper-extended by 12 deg) with the markerset fitted to those, and the
+ *             calibrated actor then solves no better than the template (20 mm);
  *   start:    the per-frame actor solve (actor_solve.h) on the template with the given
  *             markerset over the whole clip, read at the window frames; named markers
  *             without an offset start at the mean of their samples in the bone frames.
@@ -60,7 +67,8 @@ typedef struct kt_actor_calibrate_options {
     double loss_scale;         /* 0: 2 (sigma units) */
     int no_loss;               /* nonzero: plain least squares */
     int max_iterations;        /* 0: 100 */
-    kt_actor_solve_options solve; /* the initial per-frame solve */
+    kt_actor_solve_options solve; /* the initial per-frame solve; its natural_weight and
+                                     ik.ignore_limits also set the window's pose terms */
 } kt_actor_calibrate_options;
 
 #define KT_ACTOR_CALIBRATE_MESSAGE_MAX 256

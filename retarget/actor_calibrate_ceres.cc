@@ -207,6 +207,80 @@ struct VectorPrior {
     }
 };
 
+// The per-frame solve's own pose terms (actor_solve.h, solver/ik.h), so that the window
+// poses minimise the objective the per-frame solve minimises on the calibrated actor:
+//   natural pose: sw_natural * tangent(pose) for every DoF (the rest pose is zero in
+//                 tangent coordinates, skeleton.h), ik.h's h = sum w (theta - theta')^2;
+//   joint limits: e |e|, e = sw_limit * (v - clamp(v, lo, hi)), for every limited DoF v:
+//                 an exterior penalty (Nocedal and Wright 2006, "Numerical Optimization",
+//                 sec. 17.1) standing in for kt_ik's active-set bounds, as Ceres' bounds act
+//                 on ambient parameters and cannot bound a ball's rotation vector. The
+//                 residual is squared so that its Jacobian is continuous at the limit
+//                 (zero there): with a linear one (a kink) LM kept mispredicting the DoFs
+//                 that cross a limit and hit its iteration cap on the synthetic tests.
+// Without the limits the window settles on poses the per-frame solve may not take
+// (the three spine joints, which carry no marker, trading +-40 deg against each other;
+// a hyper-extended knee), and the markerset absorbs them: the calibrated actor then
+// fits no better than the template under the limits.
+struct PoseTerms {
+    const kt_skeleton *s;
+    double sw_natural, sw_limit;
+    int residuals() const
+    {
+        int n = sw_natural > 0.0 ? (int)s->dof_count : 0;
+        if (sw_limit > 0.0)
+            for (size_t j = 0; j < s->joint_count; ++j) {
+                const kt_joint &jt = s->joints[j];
+                if (jt.has_limits)
+                    n += jt.type == KT_JOINT_FREE ? 3 : (int)jt.dof_count;
+            }
+        return n;
+    }
+    template <typename T>
+    static T beyond(const T &v, double lo, double hi)
+    {
+        if (v > T(hi))
+            return v - T(hi);
+        if (v < T(lo))
+            return v - T(lo);
+        return T(0.0);
+    }
+    template <typename T>
+    bool operator()(T const *const *par, T *res) const
+    {
+        const T *x = par[0];
+        int r = 0, rl = sw_natural > 0.0 ? (int)s->dof_count : 0;
+        for (size_t j = 0; j < s->joint_count; ++j) {
+            const kt_joint &jt = s->joints[j];
+            const T *m = x + jt.param_offset;
+            T tan[6];
+            int nt = 0, rot0 = 0;
+            if (jt.type == KT_JOINT_FREE) {
+                for (int k = 0; k < 3; ++k)
+                    tan[k] = m[k];
+                qlog2(m + 3, tan + 3);
+                nt = 6, rot0 = 3;
+            } else if (jt.type == KT_JOINT_BALL) {
+                qlog2(m, tan);
+                nt = 3;
+            } else if (jt.type == KT_JOINT_HINGE || jt.type == KT_JOINT_PRISMATIC) {
+                tan[0] = m[0];
+                nt = 1;
+            }
+            if (sw_natural > 0.0)
+                for (int k = 0; k < nt; ++k)
+                    res[r++] = tan[k] * T(sw_natural);
+            if (sw_limit > 0.0 && jt.has_limits)
+                for (int k = rot0; k < nt; ++k)
+                {
+                    const T d = beyond(tan[k], jt.lower[k - rot0], jt.upper[k - rot0]) * T(sw_limit);
+                    res[rl++] = d * (d < T(0.0) ? -d : d);
+                }
+        }
+        return true;
+    }
+};
+
 kt_status run(kt__calib_problem *p)
 {
     google::SetStderrLogging(google::GLOG_FATAL);
@@ -269,6 +343,16 @@ kt_status run(kt__calib_problem *p)
             pp->AddParameterBlock((int)np);
             pp->SetNumResiduals((int)np);
             problem.AddResidualBlock(pp, nullptr, x);
+            if (p->sw_natural > 0.0 || p->sw_limit > 0.0) {
+                PoseTerms terms{s, p->sw_natural, p->sw_limit};
+                const int nr = terms.residuals();
+                if (nr > 0) {
+                    auto *pt = new ceres::DynamicAutoDiffCostFunction<PoseTerms, kStride>(new PoseTerms(terms));
+                    pt->AddParameterBlock((int)np);
+                    pt->SetNumResiduals(nr);
+                    problem.AddResidualBlock(pt, nullptr, x);
+                }
+            }
         }
     if (p->fix_scales || p->group_count == 0) {
         problem.SetParameterBlockConstant(scales);

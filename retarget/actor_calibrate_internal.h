@@ -42,6 +42,10 @@ typedef struct kt__calib_problem {
     double *scales;           /* [group_count] in/out */
     double sw_scale;          /* prior sqrt weight */
     double sw_pose;           /* sqrt weight of the prior toward each frame's initial pose; 0: 1e-3 */
+    double sw_natural;        /* sqrt of the per-frame solve's natural-pose weight (per DoF,
+                                 toward the rest pose); 0: none */
+    double sw_limit;          /* sqrt weight of the joint-limit penalty per radian (or metre)
+                                 beyond a limit; 0: limits not applied */
     int fix_scales;
     size_t frame_count;
     double *poses;            /* [frame_count * param_count] in/out */

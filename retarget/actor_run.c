@@ -87,7 +87,11 @@ kt_status kt_actor_run(const kt_marker_tracks *tracks, const kt_markerset *ms, c
             }
             cal = ct;
         }
-        if ((st = kt_actor_calibrate(cal, ms, &o->calibrate, &r.markerset, &r.skeleton, &r.calibration)) != KT_OK) {
+        /* The calibration's window poses obey the final solve's limits and natural pose
+         * (actor_calibrate.h), so the calibrated actor fits as well in the solve. */
+        kt_actor_calibrate_options co = o->calibrate;
+        co.solve = o->solve;
+        if ((st = kt_actor_calibrate(cal, ms, &co, &r.markerset, &r.skeleton, &r.calibration)) != KT_OK) {
             st = kt_fail(st, "calibration: %s", kt_status_detail());
             goto done;
         }

@@ -31,8 +31,10 @@ typedef struct kt_actor_run_options {
     kt_actor_axes axes;                     /* input frame of the tracks (and the calibration trial) */
     int no_calibration;                     /* nonzero: solve on the template at calibrate.height with ms as given */
     const kt_marker_tracks *calibration;    /* borrowed; NULL: calibrate on the tracks themselves */
-    kt_actor_calibrate_options calibrate;   /* its frames index the calibration tracks */
-    kt_actor_solve_options solve;
+    kt_actor_calibrate_options calibrate;   /* its frames index the calibration tracks; its
+                                               `solve` is replaced by `solve` below */
+    kt_actor_solve_options solve;           /* the per-frame solve, also the calibration's
+                                               initial solve and pose terms */
 } kt_actor_run_options;
 
 /* Everything the stage made; owned, release with kt_actor_result_release. */
