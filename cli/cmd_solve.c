@@ -1,9 +1,8 @@
 /* cli/cmd_solve.c: `kinetag solve`, the actor's motion from marker tracks (a kinetag tracks
- * sidecar, TRC or C3D) and a markerset: bind the tracks to the markerset on the humanoid
- * template (retarget/actor.h), optionally calibrate the actor's segment lengths and marker
- * placements on a window of frames (retarget/actor_calibrate.h), then solve every frame by
- * weighted least squares (retarget/actor_solve.h) and write the clip as BVH. The frame loop
- * is here rather than kt_actor_solve_clip so a long clip shows a progress bar. */
+ * sidecar, TRC or C3D) and a markerset through the actor stage (retarget/actor_run.h):
+ * optionally calibrate the actor's segment lengths and marker placements on a window of
+ * frames, then solve every frame by weighted least squares, and write the clip as BVH;
+ * the stage's progress hook drives a per-frame progress bar. */
 #include <ctype.h>
 #include <math.h>
 #include <stdio.h>
@@ -22,8 +21,7 @@
 #include "datasets/c3d.h"
 #include "datasets/tracks_file.h"
 #include "retarget/actor.h"
-#include "retarget/actor_calibrate.h"
-#include "retarget/actor_solve.h"
+#include "retarget/actor_run.h"
 #include "solver/humanoid.h"
 
 static void kt__solve_help(FILE *out)
@@ -169,73 +167,20 @@ static kt_status kt__write_report(const char *path, const kt_marker_tracks *t, c
     return kt_atomic_file_commit(af);
 }
 
-/* Every frame in order, warm start and temporal prior from the last solved frame (as
- * kt_actor_solve_clip does), with a progress bar. */
-static kt_status kt__solve_frames(const kt_skeleton *skel, const kt_actor_binding *b, const kt_marker_tracks *t,
-                                  const kt_actor_solve_options *o, size_t min_markers, kt_motion **out,
-                                  kt_actor_frame_report *rep, kt_actor_solve_summary *sum)
-{
-    kt_actor_solver *s = NULL;
-    kt_motion *m = NULL;
-    double *prev = NULL;
-    kt_status st = kt_actor_solver_create(skel, b, o, &s);
-    if (st == KT_OK)
-        st = kt_motion_create(skel, t->frame_rate, t->frame_count, &m);
-    if (st == KT_OK && !(prev = malloc(skel->param_count * sizeof *prev)))
-        st = kt_fail(KT_ERR_OUT_OF_MEMORY, "solve: out of memory");
-    memset(sum, 0, sizeof *sum);
-    sum->frames = t->frame_count;
-    sum->worst_name = "";
-    int have_prev = 0;
+/* The per-frame progress bar, begun at the first frame the stage reports. */
+typedef struct kt__solve_progress {
     kt_progress bar;
-    kt_progress_begin(&bar, "solve", t->frame_count);
-    for (size_t f = 0; st == KT_OK && f < t->frame_count; ++f) {
-        double *pose = kt_motion_pose(m, f);
-        if (have_prev)
-            memcpy(pose, prev, skel->param_count * sizeof *pose);
-        if ((st = kt_actor_solver_frame(s, t, f, pose, have_prev ? prev : NULL, &rep[f])) != KT_OK) {
-            st = kt_fail(st, "solve: frame %zu: %s", f, kt_status_detail());
-            break;
-        }
-        if (rep[f].used >= min_markers) {
-            sum->solved++;
-            sum->converged += rep[f].converged ? 1u : 0u;
-            sum->rms_mean += rep[f].marker_rms;
-            sum->rms_max = fmax(sum->rms_max, rep[f].marker_rms);
-            if (rep[f].marker_max > sum->marker_max) {
-                sum->marker_max = rep[f].marker_max;
-                sum->worst_frame = f;
-                sum->worst_name = rep[f].worst_name;
-            }
-            memcpy(prev, pose, skel->param_count * sizeof *prev);
-            have_prev = 1;
-        }
-        kt_progress_update(&bar, f + 1);
-    }
-    kt_progress_end(&bar);
-    if (sum->solved)
-        sum->rms_mean /= (double)sum->solved;
-    free(prev);
-    kt_actor_solver_destroy(s);
-    if (st != KT_OK) {
-        kt_motion_destroy(m);
-        return st;
-    }
-    kt_motion_make_continuous(m);
-    *out = m;
-    return KT_OK;
-}
+    int begun;
+} kt__solve_progress;
 
-/* kt_actor_bind with "names nothing in the file" reported as invalid input data (exit 3):
- * the markerset and the tracks are each fine, but they do not belong together. */
-static kt_status kt__bind(const kt_marker_tracks *t, const kt_markerset *ms, const kt_skeleton *skel,
-                          const char *tracks_path, const char *ms_path, kt_actor_binding **out)
+static void kt__on_frame(void *user, size_t done, size_t total)
 {
-    kt_status st = kt_actor_bind(t, ms, skel, out);
-    if (st == KT_ERR_NOT_FOUND)
-        return kt_fail(KT_ERR_INVALID_ARG, "%s names no marker or tag of %s: %s", ms_path, tracks_path,
-                       kt_status_detail());
-    return st;
+    kt__solve_progress *p = user;
+    if (!p->begun) {
+        kt_progress_begin(&p->bar, "solve", total);
+        p->begun = 1;
+    }
+    kt_progress_update(&p->bar, done);
 }
 
 int kt_cmd_solve(int argc, char **argv)
@@ -315,11 +260,9 @@ int kt_cmd_solve(int argc, char **argv)
 
     const double h = height > 0.0 ? height : KT_HUMANOID_DEFAULT_HEIGHT;
     kt_marker_tracks *t = NULL;
-    kt_markerset *ms = NULL, *cal_ms = NULL;
-    kt_skeleton *skel = NULL;
-    kt_actor_binding *b = NULL;
-    kt_motion *m = NULL;
-    kt_actor_frame_report *rep = NULL;
+    kt_markerset *ms = NULL;
+    kt_actor_result r;
+    memset(&r, 0, sizeof r);
     size_t *window = NULL, window_count = 0, max_frames = 0;
     kt_status st = kt__read_tracks(in, &t);
     if (st == KT_OK) {
@@ -337,65 +280,64 @@ int kt_cmd_solve(int argc, char **argv)
         kt__free_store(store, argc);
         return rc;
     }
+    /* --frame's rotations are the command's own (zup here is -90 deg about X, not
+     * actor_axes.h's Z_UP), so the tracks turn here and the stage sees kinetag's frame. */
     if (st == KT_OK)
         kt_actor_tracks_transform(t, world_from_file);
-    if (st == KT_OK && calib_s) {
-        kt_actor_calibrate_options co;
-        memset(&co, 0, sizeof co);
-        co.frames = window;
-        co.frame_count = window_count;
-        co.max_frames = max_frames;
-        co.height = h;
-        co.position_sigma = sigma;
-        co.solve = so;
-        kt_actor_calibration cr;
-        KT_LOG_INFO("calibrating the actor on %zu frames", window ? window_count : max_frames ? max_frames : 40);
-        st = kt_actor_calibrate(t, ms, &co, &cal_ms, &skel, &cr);
-        if (st == KT_ERR_NOT_FOUND) /* nothing binds: as kt__bind reports it */
+    kt__solve_progress progress;
+    memset(&progress, 0, sizeof progress);
+    if (st == KT_OK) {
+        kt_actor_run_options ro;
+        memset(&ro, 0, sizeof ro);
+        ro.axes = KT_ACTOR_AXES_KINETAG;
+        ro.no_calibration = calib_s == NULL;
+        ro.calibrate.frames = window;
+        ro.calibrate.frame_count = window_count;
+        ro.calibrate.max_frames = max_frames;
+        ro.calibrate.height = h;
+        ro.calibrate.position_sigma = sigma;
+        ro.solve = so;
+        ro.solve.progress = kt__on_frame;
+        ro.solve.progress_user = &progress;
+        if (calib_s)
+            KT_LOG_INFO("calibrating the actor on %zu frames", window ? window_count : max_frames ? max_frames : 40);
+        st = kt_actor_run(t, ms, &ro, &r);
+        if (progress.begun)
+            kt_progress_end(&progress.bar);
+        /* Nothing binds: the markerset and the tracks are each fine but do not belong
+         * together, invalid input data (exit 3). */
+        if (st == KT_ERR_NOT_FOUND)
             st = kt_fail(KT_ERR_INVALID_ARG, "%s names no marker or tag of %s: %s", ms_path, in, kt_status_detail());
-        if (st == KT_OK)
-            KT_LOG_INFO("calibrated on %zu frames (%zu observations, %d iterations, %.1f s): marker RMS %.1f -> %.1f mm, "
-                        "max %.1f -> %.1f mm",
-                        cr.frames, cr.observations, cr.iterations, cr.seconds, 1e3 * cr.rms_before,
-                        1e3 * cr.rms_after, 1e3 * cr.max_before, 1e3 * cr.max_after);
-    } else if (st == KT_OK) {
-        st = kt_humanoid_create_scaled(h, NULL, &skel);
     }
-    const kt_markerset *use_ms = cal_ms ? cal_ms : ms;
-    if (st == KT_OK)
-        st = kt__bind(t, use_ms, skel, in, ms_path, &b);
+    if (st == KT_OK && r.calibrated) {
+        const kt_actor_calibration *cr = &r.calibration;
+        KT_LOG_INFO("calibrated on %zu frames (%zu observations, %d iterations, %.1f s): marker RMS %.1f -> %.1f mm, "
+                    "max %.1f -> %.1f mm",
+                    cr->frames, cr->observations, cr->iterations, cr->seconds, 1e3 * cr->rms_before,
+                    1e3 * cr->rms_after, 1e3 * cr->max_before, 1e3 * cr->max_after);
+    }
     if (st == KT_OK) {
+        const kt_actor_solve_summary *sum = &r.summary;
         KT_LOG_INFO("bound %zu markers; %zu markerset entries have no track, %zu tracks are not in the markerset",
-                    b->count, b->unmatched_set, b->unmatched_tracks);
-        if (!(rep = calloc(t->frame_count, sizeof *rep)))
-            st = kt_fail(KT_ERR_OUT_OF_MEMORY, "solve: out of memory");
-    }
-    kt_actor_solve_summary sum;
-    if (st == KT_OK)
-        st = kt__solve_frames(skel, b, t, &so, min_markers, &m, rep, &sum);
-    if (st == KT_OK) {
+                    r.binding->count, r.binding->unmatched_set, r.binding->unmatched_tracks);
         KT_LOG_INFO("solved %zu of %zu frames (%zu converged): marker RMS mean %.1f mm, max %.1f mm; worst "
                     "marker %.1f mm (%s, frame %zu)",
-                    sum.solved, sum.frames, sum.converged, 1e3 * sum.rms_mean, 1e3 * sum.rms_max,
-                    1e3 * sum.marker_max, sum.worst_name, sum.worst_frame);
-        if (sum.solved < sum.frames)
-            KT_LOG_WARN("%zu frames had fewer than %zu markers and keep the previous pose", sum.frames - sum.solved,
+                    sum->solved, sum->frames, sum->converged, 1e3 * sum->rms_mean, 1e3 * sum->rms_max,
+                    1e3 * sum->marker_max, sum->worst_name, sum->worst_frame);
+        if (sum->solved < sum->frames)
+            KT_LOG_WARN("%zu frames had fewer than %zu markers and keep the previous pose", sum->frames - sum->solved,
                         min_markers);
         kt_bvh_options bo = {scale, 0, KT_EULER_ZXY};
-        st = kt_bvh_write(out, m, &bo);
+        st = kt_bvh_write(out, r.motion, &bo);
         if (st == KT_OK)
             KT_LOG_INFO("wrote %s", out);
     }
-    if (st == KT_OK && report_path && (st = kt__write_report(report_path, t, rep, min_markers)) == KT_OK)
+    if (st == KT_OK && report_path && (st = kt__write_report(report_path, t, r.reports, min_markers)) == KT_OK)
         KT_LOG_INFO("wrote %s", report_path);
-    if (st == KT_OK && save_ms && (st = kt_markerset_write(cal_ms, save_ms)) == KT_OK)
+    if (st == KT_OK && save_ms && (st = kt_markerset_write(r.markerset, save_ms)) == KT_OK)
         KT_LOG_INFO("wrote %s", save_ms);
-    free(rep);
     free(window);
-    kt_motion_destroy(m);
-    kt_actor_binding_destroy(b);
-    kt_skeleton_destroy(skel);
-    kt_markerset_destroy(cal_ms);
+    kt_actor_result_release(&r);
     kt_markerset_destroy(ms);
     kt_marker_tracks_destroy(t);
     rc = st == KT_OK ? KT_EXIT_OK : kt_cli_report_failure("solve", st);

@@ -91,6 +91,7 @@ kt_status kt_actor_run(const kt_marker_tracks *tracks, const kt_markerset *ms, c
          * (actor_calibrate.h), so the calibrated actor fits as well in the solve. */
         kt_actor_calibrate_options co = o->calibrate;
         co.solve = o->solve;
+        co.solve.progress = NULL; /* the hook reports the final solve only */
         if ((st = kt_actor_calibrate(cal, ms, &co, &r.markerset, &r.skeleton, &r.calibration)) != KT_OK) {
             st = kt_fail(st, "calibration: %s", kt_status_detail());
             goto done;

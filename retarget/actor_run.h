@@ -34,7 +34,8 @@ typedef struct kt_actor_run_options {
     kt_actor_calibrate_options calibrate;   /* its frames index the calibration tracks; its
                                                `solve` is replaced by `solve` below */
     kt_actor_solve_options solve;           /* the per-frame solve, also the calibration's
-                                               initial solve and pose terms */
+                                               initial solve and pose terms; its progress
+                                               hook sees the final solve's frames only */
 } kt_actor_run_options;
 
 /* Everything the stage made; owned, release with kt_actor_result_release. */

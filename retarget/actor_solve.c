@@ -286,6 +286,8 @@ kt_status kt_actor_solve_clip(const kt_skeleton *skel, const kt_actor_binding *b
             memcpy(prev, pose, skel->param_count * sizeof *prev);
             have_prev = 1;
         }
+        if (s->opt.progress)
+            s->opt.progress(s->opt.progress_user, f + 1, tracks->frame_count);
     }
     if (sum.solved)
         sum.rms_mean /= (double)sum.solved;

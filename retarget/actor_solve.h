@@ -62,6 +62,10 @@ typedef struct kt_actor_solve_options {
     int robust_passes;               /* 0: 3 reweighted passes after the plain solve */
     size_t min_markers;              /* 0: 3 */
     kt_ik_options ik;                /* per solve; zero: ik.h's defaults (max_iterations 0: 50) */
+    /* Optional: kt_actor_solve_clip calls it after every frame (done frames of total),
+     * e.g. to drive a core/progress.h bar. */
+    void (*progress)(void *user, size_t done, size_t total);
+    void *progress_user;
 } kt_actor_solve_options;
 
 /* What one frame's solve did (OpenSim's IK reports the same per frame). */
