@@ -2,12 +2,14 @@
  * example (subject01_walk1.trc, 41 markers, 151 frames at 60 Hz, X forward, Y up) with
  * data/markersets/opensim_gait.json: the BVH reads back with the TRC's frames and rate, the
  * per-frame report's RMS stays under the bounds tests/retarget/test_actor_solve.c asserts on
- * the same solve, and a markerset that names nothing in the file is invalid data (exit 3). */
+ * the same solve, --calibrate lowers it, and a markerset that names nothing in the file
+ * is invalid data (exit 3). */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "capture/markerset.h"
 #include "core/atomic_file.h"
 #include "datasets/bvh.h"
 #include "datasets/trc.h"
@@ -76,6 +78,54 @@ KT_TEST(opensim_walk_to_bvh_with_report)
     kt_marker_tracks_destroy(t);
 }
 
+/* The mean of the report's rms_m column; -1 when unreadable. */
+static double report_rms_mean(const char *csv)
+{
+    char *text = NULL;
+    size_t size = 0, rows = 0;
+    if (kt_file_read_all(csv, &text, &size) != KT_OK)
+        return -1.0;
+    double sum = 0.0;
+    const char *p = strchr(text, '\n');
+    while (p && p[1]) {
+        size_t frame = 0, used = 0;
+        double time = 0.0, rms = NAN;
+        if (sscanf(p + 1, "%zu,%lf,%zu,%lf,", &frame, &time, &used, &rms) == 4 && isfinite(rms))
+            sum += rms, ++rows;
+        p = strchr(p + 1, '\n');
+    }
+    free(text);
+    return rows ? sum / (double)rows : -1.0;
+}
+
+/* --calibrate (default window: 40 frames over the walk) then the solve on the calibrated
+ * actor: a lower per-frame RMS than the template's, and the calibrated markerset saved. */
+KT_TEST(calibrate_lowers_rms)
+{
+    const char *dir = kt_run_scratch("solve");
+    char args[4096], bvh[600], csv0[600], csv1[600], msout[600];
+    snprintf(bvh, sizeof bvh, "%s/cal.bvh", dir);
+    snprintf(csv0, sizeof csv0, "%s/plain.csv", dir);
+    snprintf(csv1, sizeof csv1, "%s/cal.csv", dir);
+    snprintf(msout, sizeof msout, "%s/cal_markerset.json", dir);
+    snprintf(args, sizeof args, "solve '%s' --markerset '%s' --frame opensim --height 1.8 --report '%s' -o '%s'", TRC,
+             GAIT_MARKERSET, csv0, bvh);
+    KT_ASSERT_MSG(kt_run(args) == 0, "%s", kt_run_out);
+    snprintf(args, sizeof args,
+             "solve '%s' --markerset '%s' --frame opensim --height 1.8 --calibrate --save-markerset '%s' "
+             "--report '%s' -o '%s'",
+             TRC, GAIT_MARKERSET, msout, csv1, bvh);
+    KT_ASSERT_MSG(kt_run(args) == 0, "%s", kt_run_out);
+    const double plain = report_rms_mean(csv0), cal = report_rms_mean(csv1);
+    printf("RMS mean: template %.1f mm, calibrated %.1f mm\n", 1e3 * plain, 1e3 * cal);
+    KT_ASSERT(plain > 0.0 && cal > 0.0);
+    KT_ASSERT(cal < plain);
+    kt_markerset *ms = NULL;
+    KT_ASSERT_OK(kt_markerset_read(msout, &ms));
+    KT_ASSERT(ms->marker_count > 0);
+    kt_markerset_destroy(ms);
+}
+
 KT_TEST(mismatched_markerset_and_usage_errors)
 {
     const char *dir = kt_run_scratch("solve");
@@ -117,4 +167,4 @@ KT_TEST(mismatched_markerset_and_usage_errors)
     free(text);
 }
 
-KT_TEST_MAIN(opensim_walk_to_bvh_with_report, mismatched_markerset_and_usage_errors)
+KT_TEST_MAIN(opensim_walk_to_bvh_with_report, calibrate_lowers_rms, mismatched_markerset_and_usage_errors)
