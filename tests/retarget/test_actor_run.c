@@ -107,9 +107,14 @@ static void print_result(const char *label, const kt_actor_result *r)
  * the static trial; after calibration. */
 #define OPENSIM_TEMPLATE_RMS_MEAN 0.022 /* measured 20.1 mm */
 #define OPENSIM_TEMPLATE_RMS_MAX 0.024  /* measured 21.3 mm */
-#define OPENSIM_CAL_RMS_MEAN 0.0175     /* measured 15.9 mm (OpenSim's tutorial: 10-20 mm) */
-#define OPENSIM_CAL_RMS_MAX 0.019       /* measured 17.5 mm */
-#define OPENSIM_CAL_MARKER_MAX 0.075    /* measured 68.2 mm (OpenSim's aim: < 40 mm; missed) */
+#define OPENSIM_CAL_RMS_MEAN 0.017      /* static only: measured 14.9-15.0 mm (OpenSim's tutorial: 10-20 mm) */
+#define OPENSIM_CAL_RMS_MAX 0.019       /* measured 16.5 mm; run to run (Ceres threads) up to 17.5 */
+#define OPENSIM_CAL_MARKER_MAX 0.074    /* measured 69.7-70.7 mm (OpenSim's aim: < 40 mm; missed) */
+/* Static + walk window, with the solve's joint limits and natural pose in the window
+ * problem (actor_calibrate.h); before that the solve gave 15.3 / 19.0 / 81.3 mm. */
+#define OPENSIM_WALK_RMS_MEAN 0.0055    /* measured 4.3 mm */
+#define OPENSIM_WALK_RMS_MAX 0.008      /* measured 6.7 mm */
+#define OPENSIM_WALK_MARKER_MAX 0.04    /* measured 34.7 mm (OpenSim's aim: < 40 mm; met) */
 
 KT_TEST(opensim_static_then_walk)
 {
@@ -166,9 +171,11 @@ KT_TEST(opensim_static_then_walk)
     KT_ASSERT(r1.summary.marker_max < OPENSIM_CAL_MARKER_MAX);
     if (r1.summary.marker_max >= 0.04)
         printf("static: AIM MISSED: marker max %.1f mm over OpenSim's 40 mm\n", 1e3 * r1.summary.marker_max);
-    /* Static + walk fits its window far better but generalises worse to the whole walk
-     * (measured; see the report): printed, and only the window fit is asserted. */
+    /* Static + walk: the window fit carries over to the whole walk. */
     KT_ASSERT(r2.calibration.rms_after < 0.5 * r2.calibration.rms_before);
+    KT_ASSERT(r2.summary.rms_mean < OPENSIM_WALK_RMS_MEAN);
+    KT_ASSERT(r2.summary.rms_max < OPENSIM_WALK_RMS_MAX);
+    KT_ASSERT(r2.summary.marker_max < OPENSIM_WALK_MARKER_MAX);
 
     char path[512];
     snprintf(path, sizeof path, "%s/opensim_walk1_calibrated.bvh", KT_TEST_TMP);
