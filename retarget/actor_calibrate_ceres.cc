@@ -406,7 +406,9 @@ kt_status run(kt__calib_problem *p)
     so.parameter_tolerance = 1e-10;
     so.logging_type = ceres::SILENT;
     so.minimizer_progress_to_stdout = false;
-    so.num_threads = 2;
+    /* One thread: the Schur elimination sums in thread order, and kinetag promises
+     * byte-identical outputs whatever the machine (a 2-thread run differed in the last digits). */
+    so.num_threads = 1;
     std::string err;
     if (!so.IsValid(&err))
         return kt_fail(KT_ERR_DEPENDENCY, "actor_calibrate: Ceres rejected the options: %s", err.c_str());
