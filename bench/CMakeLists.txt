@@ -27,6 +27,8 @@ endfunction()
 kt_bench(bench_ik ik.c trajectory.c)
 kt_bench(bench_ik_chain ik_chain.c)
 target_link_libraries(bench_ik_chain PRIVATE kt_bench_kdl)
+kt_bench(bench_track track.c)
+target_link_libraries(bench_track PRIVATE kt_datasets kt_capture)
 
 # PASS_REGULAR_EXPRESSION alone would ignore the exit code, so a script runs the
 # benchmark, checks both, and prints a marker the regular expression looks for.
@@ -43,4 +45,6 @@ if(KT_BUILD_TESTS)
   kt_bench_smoke(bench/ik_chain_smoke bench_ik_chain
                  "ik_chain: kinetag [0-9]+(\\.[0-9]+)?% [0-9]+(\\.[0-9]+)? ms, kdl [0-9]+(\\.[0-9]+)?% [0-9]+(\\.[0-9]+)? ms"
                  --goals 200)
+  kt_bench_smoke(bench/track_smoke bench_track
+                 "track speedup vs full-frame apriltag: [0-9]+(\\.[0-9]+)?x at [0-9]+(\\.[0-9]+)?% recall" --seconds 0.5)
 endif()

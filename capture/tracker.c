@@ -40,6 +40,9 @@ kt_status kt_tracker_options_validate(const kt_tracker_options *o)
                        o->roi_pad_fraction);
     if (!(o->roi_max_area >= 0.0 && o->roi_max_area <= 1.0))
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: roi_max_area %g, expected 0..1", o->roi_max_area);
+    if (!(o->coarse_decimate <= KT_TAG_QUAD_DECIMATE_MAX) || (o->coarse_decimate > 0.0 && o->coarse_decimate < 1.0))
+        return kt_fail(KT_ERR_INVALID_ARG, "tracker: coarse_decimate %g, expected <= 0 (default / off) or 1..%g",
+                       o->coarse_decimate, KT_TAG_QUAD_DECIMATE_MAX);
     if (o->threads < 0 || o->threads > KT_TRACKER_MAX_CAMERAS)
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: threads %d, expected 0..%d", o->threads, KT_TRACKER_MAX_CAMERAS);
     if (o->continuity_frames < 0)
@@ -56,7 +59,7 @@ kt_status kt_tracker_options_validate(const kt_tracker_options *o)
     return KT_OK;
 }
 
-static kt_tracker_options kt__resolve(const kt_tracker_options *in, size_t cameras)
+kt_tracker_options kt__trk_resolve(const kt_tracker_options *in, size_t cameras)
 {
     kt_tracker_options o = {0};
     if (in)
@@ -81,6 +84,10 @@ static kt_tracker_options kt__resolve(const kt_tracker_options *in, size_t camer
         o.pose.pixel_sigma = KT_TAG_POSE_PIXEL_SIGMA_DEFAULT;
     if (o.frame_rate == 0.0)
         o.frame_rate = 30.0;
+    if (o.recall_frames == 0)
+        o.recall_frames = KT_TRACKER_RECALL_FRAMES_DEFAULT;
+    if (o.coarse_decimate == 0.0)
+        o.coarse_decimate = KT_TRACKER_COARSE_DECIMATE_DEFAULT;
     o.detector.nthreads = 1;
     return o;
 }
@@ -218,24 +225,14 @@ static kt_status kt__check_input(const kt_track_input *in)
 
 static void kt__free_cams(kt__trk_cam *cams, size_t n)
 {
-    for (size_t c = 0; c < n; ++c) {
-        kt_video_close(cams[c].reader);
-        kt_image_destroy(cams[c].frame);
-        kt_tag_detector_destroy(cams[c].det);
-        kt_video_writer_abort(cams[c].overlay);
-        free(cams[c].seen);
-        free(cams[c].boxes);
-        free(cams[c].acc);
-        for (size_t q = 0; q < KT__TRK_QUEUE; ++q)
-            free(cams[c].slots[q].d);
-    }
+    for (size_t c = 0; c < n; ++c)
+        kt__trk_cam_free(&cams[c]);
     free(cams);
 }
 
 static kt_status kt__open_cams(const kt_track_input *in, const kt_tracker_options *o, kt__trk_cam *cams,
                                double *rate)
 {
-    const size_t nt = in->markerset->tag_count;
     for (size_t c = 0; c < in->camera_count; ++c) {
         kt__trk_cam *cam = &cams[c];
         const kt_track_camera *tc = &in->cameras[c];
@@ -244,6 +241,7 @@ static kt_status kt__open_cams(const kt_track_input *in, const kt_tracker_option
         cam->src = tc;
         cam->ms = in->markerset;
         cam->o = o;
+        cam->camera = &tc->camera;
         kt_status s = kt_video_open(tc->video_path, &cam->reader);
         if (s != KT_OK)
             return s;
@@ -257,17 +255,8 @@ static kt_status kt__open_cams(const kt_track_input *in, const kt_tracker_option
         kt_track_clock_init(&cam->clock, *rate);
         if ((s = kt_image_create(info.width, info.height, &cam->frame)) != KT_OK)
             return s;
-        kt_tag_detector_options dopt = o->detector;
-        dopt.family = in->markerset->family;
-        if ((s = kt_tag_detector_create(&dopt, &cam->det)) != KT_OK)
+        if ((s = kt__trk_cam_init(cam, info.width, info.height)) != KT_OK)
             return s;
-        /* Room for every tag plus a few repeated ids: one detection per id is kept. */
-        cam->capacity = nt + 1;
-        cam->seen = calloc(nt, sizeof *cam->seen);
-        cam->boxes = calloc(nt, sizeof *cam->boxes);
-        cam->acc = calloc(cam->capacity, sizeof *cam->acc);
-        if (!cam->seen || !cam->boxes || !cam->acc)
-            return kt_fail(KT_ERR_OUT_OF_MEMORY, "tracker: camera state");
         for (size_t q = 0; q < KT__TRK_QUEUE; ++q)
             if (!(cam->slots[q].d = calloc(cam->capacity, sizeof *cam->slots[q].d)))
                 return kt_fail(KT_ERR_OUT_OF_MEMORY, "tracker: detection queue");
@@ -420,7 +409,7 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
     if (s != KT_OK)
         return s;
     const size_t nc = in->camera_count, nt = in->markerset->tag_count;
-    kt_tracker_options o = kt__resolve(opts, nc);
+    kt_tracker_options o = kt__trk_resolve(opts, nc);
     if (o.filter.cutoff_hz < 0.0)
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: filter cutoff_hz %g, expected >= 0", o.filter.cutoff_hz);
 
@@ -575,9 +564,11 @@ void kt_track_report_print(const kt_track_report *r, FILE *f)
         const kt_track_camera_report *k = &r->cameras[c];
         fprintf(f,
                 "  camera %zu: %zu read, %zu dropped, %zu duplicated, %zu outside; %zu detections; %zu full-frame, "
-                "%zu ROI passes, ROI hit rate %.3f; decode %.2f s, detect %.2f s\n",
+                "%zu ROI passes, ROI hit rate %.3f; %zu recall regions, %zu recall hits; %zu detections of ids "
+                "outside the markerset (ignored); decode %.2f s, detect %.2f s\n",
                 c, k->frames_read, k->frames_dropped, k->frames_duplicated, k->frames_outside, k->detections,
-                k->full_frame_passes, k->roi_passes, k->roi_hit_rate, k->seconds_decode, k->seconds_detect);
+                k->full_frame_passes, k->roi_passes, k->roi_hit_rate, k->recall_regions, k->recall_hits,
+                k->foreign_detections, k->seconds_decode, k->seconds_detect);
     }
     for (size_t t = 0; t < r->tag_count; ++t) {
         const kt_track_tag_report *k = &r->tags[t];

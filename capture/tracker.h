@@ -52,6 +52,8 @@ extern "C" {
 #define KT_TRACKER_ROI_MAX_AREA_DEFAULT 0.5
 #define KT_TRACKER_CONTINUITY_FRAMES_DEFAULT 5
 #define KT_TRACKER_VIEW_AGREEMENT_DEFAULT 0.5 /* rad */
+#define KT_TRACKER_RECALL_FRAMES_DEFAULT 30
+#define KT_TRACKER_COARSE_DECIMATE_DEFAULT 4.0
 
 /* One camera: its video and its calibration. */
 typedef struct kt_track_camera {
@@ -92,6 +94,15 @@ typedef struct kt_tracker_options {
     /* Nonzero: a tracked tag missing from its region does not trigger a full-frame pass on
      * the same frame (faster; newly lost tags come back at the next periodic pass). */
     int no_full_frame_on_loss;
+    /* Recall searches between full-frame passes (tracker_recall.c): tags lost at most
+     * recall_frames camera frames ago are searched around their last place (0:
+     * KT_TRACKER_RECALL_FRAMES_DEFAULT; negative: not), tags on the bone of a found tag
+     * where that tag's single-view pose puts them, and tags a coarse full-frame pass at
+     * quad decimation coarse_decimate finds (0: KT_TRACKER_COARSE_DECIMATE_DEFAULT;
+     * negative: no coarse pass). no_recall nonzero turns all of them off. */
+    int no_recall;
+    int recall_frames;
+    double coarse_decimate;
     /* Worker threads for decoding and detection; 0: min(cameras, 2). */
     int threads;
     /* Pose: pixel sigma, LM iterations and the continuity thresholds of kt_tag_pose_choose. */
@@ -128,6 +139,9 @@ typedef struct kt_track_camera_report {
     size_t roi_predicted;     /* tags predicted into a region */
     size_t roi_hits;          /* ... and found there */
     double roi_hit_rate;      /* roi_hits / roi_predicted (0 when none) */
+    size_t recall_regions;    /* regions searched by the recall searches */
+    size_t recall_hits;       /* tags found by them */
+    size_t foreign_detections;/* detections of the family with ids outside the markerset (ignored) */
     double seconds_decode;
     double seconds_detect;
     double seconds_overlay;
@@ -177,6 +191,26 @@ kt_status kt_tracker_options_validate(const kt_tracker_options *o);
  * KT_ERR_OUT_OF_MEMORY, KT_ERR_DEPENDENCY. *out untouched on failure. */
 kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *o, kt_progress *progress,
                           kt_marker_tracks **out, kt_track_report *report);
+
+/* ---- one camera, frame by frame ----------------------------------------------------------
+ * The detection stage of kt_track_videos (step 2 above) on frames the caller decodes: for
+ * benchmarks and tools that hold frames in memory. Same options and results as the
+ * tracker's per-camera stage. */
+typedef struct kt_tag_tracker kt_tag_tracker;
+
+/* A tracker for frames of `camera`'s size with `ms`'s tags (both borrowed, must outlive
+ * it). o NULL = defaults. Errors: KT_ERR_INVALID_ARG (NULL, invalid camera, markerset or
+ * options), KT_ERR_NOT_FOUND (unknown family), KT_ERR_OUT_OF_MEMORY. */
+kt_status kt_tag_tracker_create(const kt_markerset *ms, const kt_camera *camera, const kt_tracker_options *o,
+                                kt_tag_tracker **out);
+void kt_tag_tracker_destroy(kt_tag_tracker *t);
+/* Detects in the next frame (camera frame slot `slot`, greater than the previous one's):
+ * *out (owned by the tracker, valid until the next call) receives *count markerset tags
+ * sorted by id. KT_ERR_INVALID_ARG for an image of another size or a slot out of order. */
+kt_status kt_tag_tracker_detect(kt_tag_tracker *t, const kt_image *img, int64_t slot, const kt_tag_detection **out,
+                                size_t *count);
+/* The figures so far (decode and overlay fields zero). */
+kt_track_camera_report kt_tag_tracker_report(const kt_tag_tracker *t);
 
 /* ---- placing frames by time ---------------------------------------------------------- */
 

@@ -27,8 +27,10 @@ typedef struct kt__trk_slot {
 typedef struct kt__trk_seen {
     int tracked;      /* detected in this camera's last processed frame */
     int have_prev;    /* c_prev / slot_prev hold the detection before that (consecutive run) */
+    int ever;         /* c_last / slot_last hold a detection (kept after the tag is lost) */
+    int have_vel;     /* vel: corner velocity (px per slot) at the last detection */
     int64_t slot_last, slot_prev;
-    double c_last[8], c_prev[8];
+    double c_last[8], c_prev[8], vel[8];
 } kt__trk_seen;
 
 typedef struct kt__trk_box {
@@ -42,10 +44,13 @@ typedef struct kt__trk_cam {
     const kt_tracker_options *o; /* resolved */
     kt_video_reader *reader;
     kt_image *frame;
+    int width, height;
     kt_tag_detector *det;
+    kt_tag_detector *coarse; /* the recall pass's high-decimation detector; NULL: none */
+    const kt_camera *camera;
     kt_track_clock clock;
     kt__trk_seen *seen;  /* [tag_count] */
-    kt__trk_box *boxes;  /* [tag_count] */
+    kt__trk_box *boxes;  /* [3 * tag_count]: regions, then recall regions */
     kt_tag_detection *acc; /* [capacity] */
     size_t capacity;
     int frames_since_full;
@@ -57,6 +62,36 @@ typedef struct kt__trk_cam {
     size_t q_head, q_count;
     int worker_done;
 } kt__trk_cam;
+
+/* Options with the defaults filled in, for `cameras` cameras. */
+kt_tracker_options kt__trk_resolve(const kt_tracker_options *in, size_t cameras);
+
+/* Per-camera detection state (detectors, tag memory, buffers) for frames of width x height;
+ * c->index, c->src (may be NULL), c->ms, c->o and c->camera set by the caller. */
+kt_status kt__trk_cam_init(kt__trk_cam *c, int width, int height);
+/* Frees what kt__trk_cam_init and the driver allocated (reader, frame, overlay too). */
+void kt__trk_cam_free(kt__trk_cam *c);
+
+/* Detects the markerset's tags in img (camera frame slot k, slots increasing) with the
+ * regions and recall searches: c->acc[0..*count), sorted by id. */
+kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, size_t *count);
+
+/* The recall searches (tracker_recall.c) after the regions of a frame: tags not found yet
+ * that were seen within recall_frames, that share a bone with a found tag, or that the
+ * coarse pass finds, each searched in its own region at the detector's decimation.
+ * Adds to c->acc (new ids only). */
+kt_status kt__trk_recall(kt__trk_cam *c, const kt_image *img, int64_t k, size_t *count);
+
+/* Detects in img's rectangle b and adds the markerset's detections to c->acc (new_only:
+ * only ids not there yet). */
+kt_status kt__trk_detect_box(kt__trk_cam *c, const kt_image *img, const kt__trk_box *b, int new_only, size_t *count);
+
+/* The region around corners p[8] (detector pixels) padded by the tag-size rule plus
+ * extra, aligned and clipped; false when it falls outside the image. */
+bool kt__trk_box_around(const kt__trk_cam *c, const double p[8], double extra, kt__trk_box *out);
+
+/* Merges overlapping boxes of b[0..n) in place; returns the new count. */
+size_t kt__trk_merge_boxes(kt__trk_box *b, size_t n);
 
 /* Index of the markerset tag with this id, or -1. */
 int kt__trk_tag_index(const kt_markerset *ms, int id);

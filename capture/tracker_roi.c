@@ -76,11 +76,16 @@ static int kt__cmp_det(const void *pa, const void *pb)
 }
 
 /* Adds the markerset's detections among d[0..n) (shifted by dx, dy) to c->acc; a second
- * detection of one id keeps the higher decision margin. */
-static void kt__accumulate(kt__trk_cam *c, const kt_tag_detection *d, size_t n, int dx, int dy, size_t *count)
+ * detection of one id keeps the higher decision margin (new_only: the first). */
+static void kt__accumulate(kt__trk_cam *c, const kt_tag_detection *d, size_t n, int dx, int dy, int new_only,
+                           int count_foreign, size_t *count)
 {
     for (size_t i = 0; i < n; ++i) {
-        if (kt__trk_tag_index(c->ms, d[i].id) < 0 || d[i].decision_margin < c->o->min_decision_margin)
+        if (kt__trk_tag_index(c->ms, d[i].id) < 0) {
+            c->rep.foreign_detections += count_foreign != 0;
+            continue;
+        }
+        if (d[i].decision_margin < c->o->min_decision_margin)
             continue;
         kt_tag_detection e = d[i];
         e.center[0] += dx;
@@ -93,7 +98,7 @@ static void kt__accumulate(kt__trk_cam *c, const kt_tag_detection *d, size_t n, 
         while (j < *count && c->acc[j].id != e.id)
             ++j;
         if (j < *count) {
-            if (e.decision_margin > c->acc[j].decision_margin)
+            if (!new_only && e.decision_margin > c->acc[j].decision_margin)
                 c->acc[j] = e;
         } else if (*count < c->capacity) {
             c->acc[(*count)++] = e;
@@ -101,15 +106,15 @@ static void kt__accumulate(kt__trk_cam *c, const kt_tag_detection *d, size_t n, 
     }
 }
 
-static kt_status kt__detect_full(kt__trk_cam *c, size_t *count)
+static kt_status kt__detect_full(kt__trk_cam *c, const kt_image *img, size_t *count)
 {
     kt_tag_detection *d = NULL;
     size_t n = 0;
-    kt_status s = kt_tag_detector_detect(c->det, c->frame, &d, &n);
+    kt_status s = kt_tag_detector_detect(c->det, img, &d, &n);
     if (s != KT_OK)
         return s;
     *count = 0;
-    kt__accumulate(c, d, n, 0, 0, count);
+    kt__accumulate(c, d, n, 0, 0, 0, 1, count);
     c->rep.full_frame_passes++;
     c->frames_since_full = 0;
     return KT_OK;
@@ -120,79 +125,103 @@ static int kt__overlap(const kt__trk_box *a, const kt__trk_box *b)
     return a->x0 < b->x1 && b->x0 < a->x1 && a->y0 < b->y1 && b->y0 < a->y1;
 }
 
+bool kt__trk_box_around(const kt__trk_cam *c, const double p[8], double extra, kt__trk_box *out)
+{
+    const int W = c->width, H = c->height;
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (int q = 0; q < 8; ++q) {
+        if (!isfinite(p[q]))
+            return false;
+        lo[q & 1] = fmin(lo[q & 1], p[q]);
+        hi[q & 1] = fmax(hi[q & 1], p[q]);
+    }
+    double size = sqrt(fmax(hi[0] - lo[0], 0.0) * fmax(hi[1] - lo[1], 0.0));
+    double pad = fmax(c->o->roi_pad_px, c->o->roi_pad_fraction * size) + extra;
+    double x0 = floor((lo[0] - pad) / KT__ALIGN) * KT__ALIGN, y0 = floor((lo[1] - pad) / KT__ALIGN) * KT__ALIGN;
+    double x1 = ceil((hi[0] + pad) / KT__ALIGN) * KT__ALIGN, y1 = ceil((hi[1] + pad) / KT__ALIGN) * KT__ALIGN;
+    kt__trk_box b;
+    b.x0 = (int)fmax(0.0, fmin(x0, W));
+    b.y0 = (int)fmax(0.0, fmin(y0, H));
+    b.x1 = (int)fmax(0.0, fmin(x1, W));
+    b.y1 = (int)fmax(0.0, fmin(y1, H));
+    if (b.x1 - b.x0 < 8 || b.y1 - b.y0 < 8)
+        return false;
+    *out = b;
+    return true;
+}
+
+size_t kt__trk_merge_boxes(kt__trk_box *boxes, size_t nb)
+{
+    for (int merged = 1; merged;) {
+        merged = 0;
+        for (size_t i = 0; i < nb && !merged; ++i)
+            for (size_t j = i + 1; j < nb; ++j)
+                if (kt__overlap(&boxes[i], &boxes[j])) {
+                    kt__trk_box *a = &boxes[i];
+                    const kt__trk_box *b = &boxes[j];
+                    a->x0 = a->x0 < b->x0 ? a->x0 : b->x0;
+                    a->y0 = a->y0 < b->y0 ? a->y0 : b->y0;
+                    a->x1 = a->x1 > b->x1 ? a->x1 : b->x1;
+                    a->y1 = a->y1 > b->y1 ? a->y1 : b->y1;
+                    boxes[j] = boxes[--nb];
+                    merged = 1;
+                    break;
+                }
+    }
+    return nb;
+}
+
 /* Boxes around every tracked tag's predicted corners, merged until disjoint. Returns the
  * box count; *area_fraction their summed area over the image's. */
 static size_t kt__predict_boxes(kt__trk_cam *c, int64_t k, double *area_fraction)
 {
-    const int W = c->frame->width, H = c->frame->height;
     size_t nb = 0;
     for (size_t t = 0; t < c->ms->tag_count; ++t) {
         const kt__trk_seen *s = &c->seen[t];
         if (!s->tracked)
             continue;
-        double steps = (double)(k - s->slot_last), lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-        double motion = 0.0;
+        double steps = (double)(k - s->slot_last), p[8], motion = 0.0;
         for (int q = 0; q < 8; ++q) {
             double v = s->have_prev ? (s->c_last[q] - s->c_prev[q]) / (double)(s->slot_last - s->slot_prev) : 0.0;
-            double p = s->c_last[q] + v * steps;
+            p[q] = s->c_last[q] + v * steps;
             motion = fmax(motion, fabs(v * steps));
-            lo[q & 1] = fmin(lo[q & 1], p);
-            hi[q & 1] = fmax(hi[q & 1], p);
         }
-        double size = sqrt(fmax(hi[0] - lo[0], 0.0) * fmax(hi[1] - lo[1], 0.0));
-        double pad = fmax(c->o->roi_pad_px, c->o->roi_pad_fraction * size) + motion;
-        double x0 = floor((lo[0] - pad) / KT__ALIGN) * KT__ALIGN, y0 = floor((lo[1] - pad) / KT__ALIGN) * KT__ALIGN;
-        double x1 = ceil((hi[0] + pad) / KT__ALIGN) * KT__ALIGN, y1 = ceil((hi[1] + pad) / KT__ALIGN) * KT__ALIGN;
-        kt__trk_box b;
-        b.x0 = (int)fmax(0.0, fmin(x0, W));
-        b.y0 = (int)fmax(0.0, fmin(y0, H));
-        b.x1 = (int)fmax(0.0, fmin(x1, W));
-        b.y1 = (int)fmax(0.0, fmin(y1, H));
-        if (b.x1 - b.x0 < 8 || b.y1 - b.y0 < 8)
-            continue;
-        c->boxes[nb++] = b;
+        if (kt__trk_box_around(c, p, motion, &c->boxes[nb]))
+            ++nb;
     }
-    for (int merged = 1; merged;) {
-        merged = 0;
-        for (size_t i = 0; i < nb && !merged; ++i)
-            for (size_t j = i + 1; j < nb; ++j)
-                if (kt__overlap(&c->boxes[i], &c->boxes[j])) {
-                    kt__trk_box *a = &c->boxes[i];
-                    const kt__trk_box *b = &c->boxes[j];
-                    a->x0 = a->x0 < b->x0 ? a->x0 : b->x0;
-                    a->y0 = a->y0 < b->y0 ? a->y0 : b->y0;
-                    a->x1 = a->x1 > b->x1 ? a->x1 : b->x1;
-                    a->y1 = a->y1 > b->y1 ? a->y1 : b->y1;
-                    c->boxes[j] = c->boxes[--nb];
-                    merged = 1;
-                    break;
-                }
-    }
+    nb = kt__trk_merge_boxes(c->boxes, nb);
     double area = 0.0;
     for (size_t i = 0; i < nb; ++i)
         area += (double)(c->boxes[i].x1 - c->boxes[i].x0) * (double)(c->boxes[i].y1 - c->boxes[i].y0);
-    *area_fraction = area / ((double)W * (double)H);
+    *area_fraction = area / ((double)c->width * (double)c->height);
     return nb;
 }
 
+kt_status kt__trk_detect_box(kt__trk_cam *c, const kt_image *img, const kt__trk_box *b, int new_only, size_t *count)
+{
+    /* A view into the frame: no copy (the detector only reads). */
+    kt_image view;
+    view.width = b->x1 - b->x0;
+    view.height = b->y1 - b->y0;
+    view.stride = img->stride;
+    view.buf = img->buf + (size_t)b->y0 * img->stride + (size_t)b->x0;
+    kt_tag_detection *d = NULL;
+    size_t n = 0;
+    kt_status s = kt_tag_detector_detect(c->det, &view, &d, &n);
+    if (s != KT_OK)
+        return s;
+    kt__accumulate(c, d, n, b->x0, b->y0, new_only, 0, count);
+    return KT_OK;
+}
+
 /* Detection in the predicted regions; *need_full when a tracked tag was not found. */
-static kt_status kt__detect_roi(kt__trk_cam *c, size_t nb, size_t *count, int *need_full)
+static kt_status kt__detect_roi(kt__trk_cam *c, const kt_image *img, size_t nb, size_t *count, int *need_full)
 {
     *count = 0;
     for (size_t i = 0; i < nb; ++i) {
-        const kt__trk_box *b = &c->boxes[i];
-        /* A view into the frame: no copy (the detector only reads). */
-        kt_image view;
-        view.width = b->x1 - b->x0;
-        view.height = b->y1 - b->y0;
-        view.stride = c->frame->stride;
-        view.buf = c->frame->buf + (size_t)b->y0 * c->frame->stride + (size_t)b->x0;
-        kt_tag_detection *d = NULL;
-        size_t n = 0;
-        kt_status s = kt_tag_detector_detect(c->det, &view, &d, &n);
+        kt_status s = kt__trk_detect_box(c, img, &c->boxes[i], 0, count);
         if (s != KT_OK)
             return s;
-        kt__accumulate(c, d, n, b->x0, b->y0, count);
     }
     c->rep.roi_passes++;
     *need_full = 0;
@@ -219,6 +248,7 @@ static void kt__update_seen(kt__trk_cam *c, int64_t k, size_t count)
         while (j < count && c->acc[j].id != c->ms->tags[t].id)
             ++j;
         if (j == count) {
+            /* Lost: its last place and velocity stay for the recall search. */
             s->tracked = 0;
             s->have_prev = 0;
             continue;
@@ -231,7 +261,45 @@ static void kt__update_seen(kt__trk_cam *c, int64_t k, size_t count)
         memcpy(s->c_last, &c->acc[j].corners[0][0], sizeof s->c_last);
         s->slot_last = k;
         s->tracked = 1;
+        s->ever = 1;
+        s->have_vel = s->have_prev;
+        for (int q = 0; q < 8; ++q)
+            s->vel[q] = s->have_prev ? (s->c_last[q] - s->c_prev[q]) / (double)(s->slot_last - s->slot_prev) : 0.0;
     }
+}
+
+kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, size_t *count_out)
+{
+    double t0 = kt__now();
+    size_t count = 0;
+    double area = 1.0;
+    size_t nb = 0;
+    int full = c->o->full_frame_only || c->frames_since_full + 1 >= c->o->full_frame_interval;
+    if (!full) {
+        nb = kt__predict_boxes(c, k, &area);
+        full = nb == 0 || area > c->o->roi_max_area;
+    }
+    kt_status s = KT_OK;
+    if (!full) {
+        int need_full = 0;
+        s = kt__detect_roi(c, img, nb, &count, &need_full);
+        if (s == KT_OK && need_full && !c->o->no_full_frame_on_loss)
+            full = 1;
+        else
+            c->frames_since_full++;
+        if (s == KT_OK && !full && !c->o->no_recall)
+            s = kt__trk_recall(c, img, k, &count);
+    }
+    if (s == KT_OK && full)
+        s = kt__detect_full(c, img, &count);
+    if (s != KT_OK)
+        return s;
+    qsort(c->acc, count, sizeof c->acc[0], kt__cmp_det);
+    kt__update_seen(c, k, count);
+    c->rep.detections += count;
+    c->rep.seconds_detect += kt__now() - t0;
+    *count_out = count;
+    return KT_OK;
 }
 
 kt_status kt__trk_cam_step(kt__trk_cam *c, kt__trk_slot *slot)
@@ -263,38 +331,16 @@ kt_status kt__trk_cam_step(kt__trk_cam *c, kt__trk_slot *slot)
         }
         break;
     }
-    double t0 = kt__now();
     size_t count = 0;
-    double area = 1.0;
-    size_t nb = 0;
-    int full = c->o->full_frame_only || c->frames_since_full + 1 >= c->o->full_frame_interval;
-    if (!full) {
-        nb = kt__predict_boxes(c, k, &area);
-        full = nb == 0 || area > c->o->roi_max_area;
-    }
-    kt_status s = KT_OK;
-    if (!full) {
-        int need_full = 0;
-        s = kt__detect_roi(c, nb, &count, &need_full);
-        if (s == KT_OK && need_full && !c->o->no_full_frame_on_loss)
-            full = 1;
-        else
-            c->frames_since_full++;
-    }
-    if (s == KT_OK && full)
-        s = kt__detect_full(c, &count);
+    kt_status s = kt__trk_cam_detect(c, c->frame, k, &count);
     if (s != KT_OK)
         return s;
-    qsort(c->acc, count, sizeof c->acc[0], kt__cmp_det);
-    kt__update_seen(c, k, count);
-    c->rep.detections += count;
-    c->rep.seconds_detect += kt__now() - t0;
     memcpy(slot->d, c->acc, count * sizeof *slot->d);
     slot->count = count;
     slot->kind = KT__SLOT_FRAME;
     slot->capture_frame = k + c->src->camera.frame_offset;
     if (c->overlay) {
-        t0 = kt__now();
+        double t0 = kt__now();
         kt__trk_draw_detections(c->frame, c->acc, count);
         s = kt_video_writer_write_gray(c->overlay, c->frame);
         c->rep.seconds_overlay += kt__now() - t0;
@@ -302,4 +348,44 @@ kt_status kt__trk_cam_step(kt__trk_cam *c, kt__trk_slot *slot)
             return s;
     }
     return KT_OK;
+}
+
+kt_status kt__trk_cam_init(kt__trk_cam *c, int width, int height)
+{
+    const size_t nt = c->ms->tag_count;
+    c->width = width;
+    c->height = height;
+    kt_tag_detector_options dopt = c->o->detector;
+    dopt.family = c->ms->family;
+    kt_status s = kt_tag_detector_create(&dopt, &c->det);
+    if (s != KT_OK)
+        return s;
+    if (!c->o->no_recall && c->o->coarse_decimate > 0.0) {
+        dopt.quad_decimate = c->o->coarse_decimate;
+        if ((s = kt_tag_detector_create(&dopt, &c->coarse)) != KT_OK)
+            return s;
+    }
+    /* Room for every tag plus a few repeated ids: one detection per id is kept. */
+    c->capacity = nt + 1;
+    c->seen = calloc(nt, sizeof *c->seen);
+    c->boxes = calloc(3 * nt, sizeof *c->boxes);
+    c->acc = calloc(c->capacity, sizeof *c->acc);
+    if (!c->seen || !c->boxes || !c->acc)
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "tracker: camera state");
+    return KT_OK;
+}
+
+void kt__trk_cam_free(kt__trk_cam *c)
+{
+    kt_video_close(c->reader);
+    kt_image_destroy(c->frame);
+    kt_tag_detector_destroy(c->det);
+    kt_tag_detector_destroy(c->coarse);
+    kt_video_writer_abort(c->overlay);
+    free(c->seen);
+    free(c->boxes);
+    free(c->acc);
+    for (size_t q = 0; q < KT__TRK_QUEUE; ++q)
+        free(c->slots[q].d);
+    memset(c, 0, sizeof *c);
 }
