@@ -7,18 +7,20 @@
  * through the MJPG codec (datasets/render.h) and decoded once into memory. Both detectors
  * use the markerset's family, quad decimation 2 and one thread. Frames are timed
  * interleaved (full frame, then the tracker, on each frame) so load changes on a shared
- * machine hit both alike.
+ * machine hit both alike; the figures are CPU time of the (single) detecting thread.
  *
  * Recall: tag-views (frame, id) the tracker finds among those full-frame detection finds.
  * Agreement: of those, the fraction whose corners match within 0.01 px.
  *
- * Usage: bench_track [--seconds S] (default 3)
+ * Usage: bench_track [--seconds S] (default 3) [--coarse D] [--interval N] [--no-recall]: the
+ * tracker's coarse_decimate, full_frame_interval and no_recall options (defaults otherwise).
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "capture/detect.h"
@@ -37,14 +39,30 @@ static int fail(const char *what)
     return 1;
 }
 
+/* CPU seconds of this thread: both detectors run single-threaded on it, so a loaded
+ * shared machine inflates these far less than wall time. */
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 int main(int argc, char **argv)
 {
-    double seconds = 3.0;
+    double seconds = 3.0, coarse = 0.0;
+    int no_recall = 0, interval = 0;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
             seconds = atof(argv[++i]);
+        else if (strcmp(argv[i], "--coarse") == 0 && i + 1 < argc)
+            coarse = atof(argv[++i]);
+        else if (strcmp(argv[i], "--interval") == 0 && i + 1 < argc)
+            interval = atoi(argv[++i]);
+        else if (strcmp(argv[i], "--no-recall") == 0)
+            no_recall = 1;
         else {
-            fprintf(stderr, "usage: bench_track [--seconds S]\n");
+            fprintf(stderr, "usage: bench_track [--seconds S] [--coarse DECIMATE (negative: off)] [--interval FULL_FRAME_INTERVAL] [--no-recall]\n");
             return 2;
         }
     }
@@ -56,15 +74,25 @@ int main(int argc, char **argv)
     if (!fixture_make(&fx, seconds, 1, 2.4, W, H))
         return fail("fixture");
     char dir[] = "/tmp/kt_bench_track_XXXXXX";
-    if (!mkdtemp(dir))
-        return fail("mkdtemp");
-    kt_render_options ro = {0};
-    ro.seed = 11;
-    ro.noise_sigma = 2.0;
-    double t0 = fixture_now();
-    if (kt_render_capture(fx.motion, fx.ms, fx.cams, 1, &ro, dir) != KT_OK)
-        return fail("render");
-    printf("rendered %.1f s at %dx%d in %.1f s\n", seconds, W, H, fixture_now() - t0);
+    const char *keep = getenv("KT_BENCH_TRACK_DIR"); /* reuse a render (experiments) */
+    if (keep)
+        snprintf(dir, sizeof dir, "%s", keep);
+    char probe[600];
+    snprintf(probe, sizeof probe, "%s/cam0.avi", dir);
+    struct stat st;
+    if (!keep || stat(probe, &st) != 0) {
+        if (!keep && !mkdtemp(dir))
+            return fail("mkdtemp");
+        if (keep)
+            mkdir(dir, 0755);
+        kt_render_options ro = {0};
+        ro.seed = 11;
+        ro.noise_sigma = 2.0;
+        double t0 = fixture_now();
+        if (kt_render_capture(fx.motion, fx.ms, fx.cams, 1, &ro, dir) != KT_OK)
+            return fail("render");
+        printf("rendered %.1f s at %dx%d in %.1f s\n", seconds, W, H, fixture_now() - t0);
+    }
 
     char path[512];
     snprintf(path, sizeof path, "%s/cam0.avi", dir);
@@ -97,6 +125,9 @@ int main(int argc, char **argv)
     kt_tag_detector *det = NULL;
     kt_tracker_options to = {0};
     to.detector = dopt;
+    to.coarse_decimate = coarse;
+    to.no_recall = no_recall;
+    to.full_frame_interval = interval;
     kt_tag_tracker *trk = NULL;
     if (kt_tag_detector_create(&dopt, &det) != KT_OK || kt_tag_tracker_create(fx.ms, &fx.cams[0], &to, &trk) != KT_OK)
         return fail("detectors");
@@ -106,22 +137,24 @@ int main(int argc, char **argv)
     unsigned char *full_f = calloc(nt, 1);
     if (!full_c || !full_f)
         return fail("buffers");
-    double s_full = 0.0, s_trk = 0.0;
+    double s_full = 0.0, s_trk = 0.0, w_full = 0.0, w_trk = 0.0;
     size_t n_full = 0, n_both = 0, n_same = 0, n_extra = 0;
     for (size_t f = 0; f < n; ++f) {
         kt_tag_detection *d = NULL;
         size_t nd = 0;
-        double a = fixture_now();
+        double wa = fixture_now(), a = cpu_now();
         if (kt_tag_detector_detect(det, frames[f], &d, &nd) != KT_OK)
             return fail("detect");
-        double b = fixture_now();
+        double wb = fixture_now(), b = cpu_now();
         const kt_tag_detection *e = NULL;
         size_t ne = 0;
         if (kt_tag_tracker_detect(trk, frames[f], (int64_t)f, &e, &ne) != KT_OK)
             return fail("track");
-        double c = fixture_now();
+        double wc = fixture_now(), c = cpu_now();
         s_full += b - a;
         s_trk += c - b;
+        w_full += wb - wa;
+        w_trk += wc - wb;
         memset(full_f, 0, nt);
         for (size_t i = 0; i < nd; ++i) {
             int t = kt_markerset_find_tag(fx.ms, d[i].id);
@@ -150,10 +183,11 @@ int main(int argc, char **argv)
     double recall = n_full ? 100.0 * (double)n_both / (double)n_full : 0.0;
     printf("%zu frames, %zu tags in the markerset, %.1f markerset tags per frame (full frame)\n", n, nt,
            (double)n_full / (double)n);
-    printf("full-frame apriltag: %.1f fps (%.2f ms/frame)\n", (double)n / s_full, 1e3 * s_full / (double)n);
-    printf("kinetag tracker:     %.1f fps (%.2f ms/frame); %zu full-frame passes, %zu region passes, region hit rate "
+    printf("full-frame apriltag: %.1f fps (%.2f ms CPU/frame; wall %.2f ms)\n", (double)n / s_full,
+           1e3 * s_full / (double)n, 1e3 * w_full / (double)n);
+    printf("kinetag tracker:     %.1f fps (%.2f ms CPU/frame; wall %.2f ms); %zu full-frame passes, %zu region passes, region hit rate "
            "%.3f, %zu recall regions, %zu recall hits\n",
-           (double)n / s_trk, 1e3 * s_trk / (double)n, rep.full_frame_passes, rep.roi_passes, rep.roi_hit_rate,
+           (double)n / s_trk, 1e3 * s_trk / (double)n, 1e3 * w_trk / (double)n, rep.full_frame_passes, rep.roi_passes, rep.roi_hit_rate,
            rep.recall_regions, rep.recall_hits);
     printf("recall %.2f %% (%zu of %zu tag-views), corners within 0.01 px %.2f %%, %zu found only by the tracker\n",
            recall, n_both, n_full, n_both ? 100.0 * (double)n_same / (double)n_both : 0.0, n_extra);
@@ -168,10 +202,11 @@ int main(int argc, char **argv)
     kt_tag_detector_destroy(det);
     fixture_free(&fx);
     const char *names[] = {"cam0.avi", "cam0.json", "truth.json", "actor.bvh"};
-    for (size_t i = 0; i < 4; ++i) {
+    for (size_t i = 0; i < 4 && !keep; ++i) {
         snprintf(path, sizeof path, "%s/%s", dir, names[i]);
         remove(path);
     }
-    rmdir(dir);
+    if (!keep)
+        rmdir(dir);
     return 0;
 }

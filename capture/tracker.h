@@ -52,8 +52,8 @@ extern "C" {
 #define KT_TRACKER_ROI_MAX_AREA_DEFAULT 0.5
 #define KT_TRACKER_CONTINUITY_FRAMES_DEFAULT 5
 #define KT_TRACKER_VIEW_AGREEMENT_DEFAULT 0.5 /* rad */
-#define KT_TRACKER_RECALL_FRAMES_DEFAULT 30
-#define KT_TRACKER_COARSE_DECIMATE_DEFAULT 4.0
+#define KT_TRACKER_RECALL_FRAMES_DEFAULT 10
+#define KT_TRACKER_COARSE_DECIMATE_DEFAULT 8.0
 
 /* One camera: its video and its calibration. */
 typedef struct kt_track_camera {

@@ -24,8 +24,10 @@
 
 /* Frames of extrapolation at the last velocity before the region only grows. */
 #define KT__RECALL_VELOCITY_FRAMES 3
-/* Region growth per frame gone, px: a limb's motion in a frame at 30 fps, 2-3 m away. */
-#define KT__RECALL_GROWTH_PX 6.0
+/* Region growth per frame gone, px, and its cap: the region must stay small (its cost is
+ * its area), and a tag that moved further is left to the coarse and full-frame passes. */
+#define KT__RECALL_GROWTH_PX 2.0
+#define KT__RECALL_GROWTH_MAX_PX 24.0
 
 static int kt__found(const kt__trk_cam *c, int id, size_t count)
 {
@@ -80,7 +82,7 @@ kt_status kt__trk_recall(kt__trk_cam *c, const kt_image *img, int64_t k, size_t 
             p[q] = s->c_last[q] + v * steps;
             motion = fmax(motion, fabs(v * steps));
         }
-        kt__add_box(c, p, motion + KT__RECALL_GROWTH_PX * gone, &nb);
+        kt__add_box(c, p, motion + fmin(KT__RECALL_GROWTH_PX * gone, KT__RECALL_GROWTH_MAX_PX), &nb);
     }
     /* Body structure: only the regions' detections so far serve as anchors. */
     const size_t anchors = *count;

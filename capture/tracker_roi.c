@@ -150,13 +150,25 @@ bool kt__trk_box_around(const kt__trk_cam *c, const double p[8], double extra, k
     return true;
 }
 
+static double kt__area(int x0, int y0, int x1, int y1) { return (double)(x1 - x0) * (double)(y1 - y0); }
+
+/* Overlapping regions are merged only when their bounding box is no larger than the two
+ * apart: the detector's cost is about its area, and two diagonal neighbours' bounding box
+ * can be mostly empty. A tag within the overlap is then found in both (one is kept). */
+static int kt__merge_pays(const kt__trk_box *a, const kt__trk_box *b)
+{
+    int x0 = a->x0 < b->x0 ? a->x0 : b->x0, y0 = a->y0 < b->y0 ? a->y0 : b->y0;
+    int x1 = a->x1 > b->x1 ? a->x1 : b->x1, y1 = a->y1 > b->y1 ? a->y1 : b->y1;
+    return kt__area(x0, y0, x1, y1) <= kt__area(a->x0, a->y0, a->x1, a->y1) + kt__area(b->x0, b->y0, b->x1, b->y1);
+}
+
 size_t kt__trk_merge_boxes(kt__trk_box *boxes, size_t nb)
 {
     for (int merged = 1; merged;) {
         merged = 0;
         for (size_t i = 0; i < nb && !merged; ++i)
             for (size_t j = i + 1; j < nb; ++j)
-                if (kt__overlap(&boxes[i], &boxes[j])) {
+                if (kt__overlap(&boxes[i], &boxes[j]) && kt__merge_pays(&boxes[i], &boxes[j])) {
                     kt__trk_box *a = &boxes[i];
                     const kt__trk_box *b = &boxes[j];
                     a->x0 = a->x0 < b->x0 ? a->x0 : b->x0;
@@ -283,7 +295,9 @@ kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, siz
     if (!full) {
         int need_full = 0;
         s = kt__detect_roi(c, img, nb, &count, &need_full);
-        if (s == KT_OK && need_full && !c->o->no_full_frame_on_loss)
+        /* With the recall searches a lost tag is looked for around its last place and
+         * by the coarse pass; without them only a full-frame pass finds it again. */
+        if (s == KT_OK && need_full && !c->o->no_full_frame_on_loss && c->o->no_recall)
             full = 1;
         else
             c->frames_since_full++;
