@@ -1,7 +1,11 @@
 /* tests/capture/test_tracker.c: the tracker on rendered video of the built-in walk
- * (datasets/render.h, rendered once into KT_TEST_TMP/tracker): accuracy against the
- * renderer's ground truth, ROI tracking against full-frame detection (same detections,
- * speed), determinism over thread counts, placement by timestamps, bad inputs. */
+ * (datasets/render.h, rendered once into KT_TEST_TMP/tracker and shared by every test):
+ * accuracy against the renderer's ground truth (one camera, and two cameras beating one),
+ * ROI tracking with recall against full-frame detection (same detections, speed),
+ * determinism over thread counts, placement by timestamps, bad inputs (truncated video,
+ * wrong camera size, unknown family, ids outside the markerset).
+ * The clip is short (0.7 s, 22 frames per camera) at 1280x720 so the one-camera accuracy
+ * figures are those of a real 720p camera; the render dominates the run time. */
 #include <stdio.h>
 #include <sys/stat.h>
 
@@ -11,13 +15,17 @@
 #include "tests/datasets/test_render_fixture.h"
 #include "tests/kt_test.h"
 
-#define SECONDS 1.0
+#define SECONDS 0.7
 #define CAMS 3
 #define W 1280
 #define H 720
 #define MIN_SIZE_PX 30.0
 #define MAX_FRAMES 128
 #define MAX_TAGS KT_SAMPLE_MARKERSET_TAG_COUNT
+/* One-camera bounds (see one_camera_accuracy_and_two_cameras_do_better). */
+#define ONE_CAM_RECALL_MIN 0.90
+#define ONE_CAM_POS_RMS_MM 60.0
+#define ONE_CAM_ORI_RMS_DEG 20.0
 
 static const char *dir = KT_TEST_TMP "/tracker";
 static fixture fx;
@@ -27,6 +35,9 @@ static size_t frames = 0;
 static kt_xform truth[MAX_FRAMES][MAX_TAGS];
 static int vis[MAX_FRAMES][MAX_TAGS];
 static double vis_size[MAX_FRAMES][MAX_TAGS];
+/* Per camera: visible, and the projected size. */
+static unsigned char vis_cam[CAMS][MAX_FRAMES][MAX_TAGS];
+static double size_cam[CAMS][MAX_FRAMES][MAX_TAGS];
 
 static char paths[CAMS][512];
 static kt_track_camera tcams[CAMS];
@@ -65,6 +76,8 @@ static int setup(void)
                 return 0;
             for (size_t t = 0; t < MAX_TAGS; ++t) {
                 truth[f][t] = tt[t].world;
+                vis_cam[c][f][t] = (unsigned char)(tt[t].visible != 0);
+                size_cam[c][f][t] = tt[t].size_px;
                 if (tt[t].visible) {
                     vis[f][t]++;
                     vis_size[f][t] = fmax(vis_size[f][t], tt[t].size_px);
@@ -330,22 +343,80 @@ KT_TEST(one_and_two_threads_give_identical_sidecars)
     kt_track_report_free(&rb);
 }
 
-KT_TEST(one_camera_gives_single_view_poses)
+/* Errors against the truth over the tag-frames camera 0 sees (>= MIN_SIZE_PX), and the
+ * fraction of them tracked. Only tag-frames tracked by both runs enter the comparison
+ * when `other` is given, so two runs are compared on the same set. */
+typedef struct cam0_errors {
+    double pos_rms_mm, ori_rms_deg, recall;
+    size_t visible, n;
+} cam0_errors;
+
+static cam0_errors cam0_accuracy(const kt_marker_tracks *t, const kt_marker_tracks *other)
+{
+    cam0_errors e = {0};
+    double sp = 0.0, so = 0.0;
+    size_t tracked = 0;
+    for (size_t f = 0; f < frames && f < t->frame_count; ++f)
+        for (size_t k = 0; k < MAX_TAGS; ++k) {
+            if (!vis_cam[0][f][k] || size_cam[0][f][k] < MIN_SIZE_PX)
+                continue;
+            ++e.visible;
+            const kt_marker_sample *s = kt_marker_tracks_at_const(t, f, k);
+            if (!(s->flags & KT_SAMPLE_VALID) || !(s->flags & KT_SAMPLE_HAS_ORIENTATION))
+                continue;
+            ++tracked;
+            if (other) {
+                const kt_marker_sample *o = kt_marker_tracks_at_const(other, f, k);
+                if (f >= other->frame_count || !(o->flags & KT_SAMPLE_VALID) || !(o->flags & KT_SAMPLE_HAS_ORIENTATION))
+                    continue;
+            }
+            double dp = 1e3 * kt_vec3_norm(kt_vec3_sub(s->position, truth[f][k].t));
+            double dq = kt_quat_angle_between(s->orientation, truth[f][k].q) * 180.0 / KT_PI;
+            sp += dp * dp;
+            so += dq * dq;
+            ++e.n;
+        }
+    e.pos_rms_mm = e.n ? sqrt(sp / (double)e.n) : NAN;
+    e.ori_rms_deg = e.n ? sqrt(so / (double)e.n) : NAN;
+    e.recall = e.visible ? (double)tracked / (double)e.visible : 0.0;
+    return e;
+}
+
+KT_TEST(one_camera_accuracy_and_two_cameras_do_better)
 {
     KT_ASSERT(setup());
-    kt_marker_tracks *t = NULL;
-    kt_track_report rep;
-    double sec;
-    KT_ASSERT_OK(run(1, 2, 0, NULL, &t, &rep, &sec, NULL));
-    size_t mv = 0, tracked = 0;
-    for (size_t k = 0; k < rep.tag_count; ++k) {
-        mv += rep.tags[k].frames_multiview;
-        tracked += rep.tags[k].frames_tracked;
-    }
-    printf("one camera: %zu tag-frames tracked in %.2f s\n", tracked, sec);
-    KT_ASSERT(mv == 0 && tracked > 150);
-    kt_marker_tracks_destroy(t);
-    kt_track_report_free(&rep);
+    kt_marker_tracks *t1 = NULL, *t2 = NULL;
+    kt_track_report r1, r2;
+    double s1, s2;
+    KT_ASSERT_OK(run(1, 1, 0, NULL, &t1, &r1, &s1, NULL));
+    KT_ASSERT_OK(run(2, 2, 0, NULL, &t2, &r2, &s2, NULL));
+    size_t mv = 0;
+    for (size_t k = 0; k < r1.tag_count; ++k)
+        mv += r1.tags[k].frames_multiview;
+    KT_ASSERT(mv == 0);
+    cam0_errors one = cam0_accuracy(t1, NULL), one_common = cam0_accuracy(t1, t2), two = cam0_accuracy(t2, t1);
+    printf("one %dx%d camera, actor ~2.4 m: %zu tag-frames visible >= %.0f px, %.1f %% tracked; centre RMS %.2f mm, "
+           "orientation RMS %.2f deg\n",
+           W, H, one.visible, MIN_SIZE_PX, 100.0 * one.recall, one.pos_rms_mm, one.ori_rms_deg);
+    printf("same %zu tag-frames: one camera %.2f mm / %.2f deg, two cameras %.2f mm / %.2f deg\n", one_common.n,
+           one_common.pos_rms_mm, one_common.ori_rms_deg, two.pos_rms_mm, two.ori_rms_deg);
+    KT_ASSERT(one.visible > 100 && one_common.n > 100);
+    /* Bounds (THRESHOLDS below) from the single-view error model: a 5 cm tag at 2.4 m is
+     * ~28 px wide here (fx ~ 1370 px); with ~0.1-0.2 px corner noise its depth, fixed by
+     * the apparent size, is uncertain by ~ Z * sigma / size ~ 1 % of 2.4 m, and its
+     * normal by a few degrees, more at the planar ambiguity of near-frontal tags. */
+    KT_ASSERT_MSG(one.recall >= ONE_CAM_RECALL_MIN, "one camera tracked %.3f", one.recall);
+    KT_ASSERT_MSG(one.pos_rms_mm <= ONE_CAM_POS_RMS_MM, "one camera centre RMS %.2f mm", one.pos_rms_mm);
+    KT_ASSERT_MSG(one.ori_rms_deg <= ONE_CAM_ORI_RMS_DEG, "one camera orientation RMS %.2f deg", one.ori_rms_deg);
+    /* A second view fixes depth by triangulation and settles the ambiguity. */
+    KT_ASSERT_MSG(two.pos_rms_mm < one_common.pos_rms_mm, "two cameras %.2f mm vs one %.2f mm", two.pos_rms_mm,
+                  one_common.pos_rms_mm);
+    KT_ASSERT_MSG(two.ori_rms_deg < one_common.ori_rms_deg, "two cameras %.2f deg vs one %.2f deg", two.ori_rms_deg,
+                  one_common.ori_rms_deg);
+    kt_marker_tracks_destroy(t1);
+    kt_marker_tracks_destroy(t2);
+    kt_track_report_free(&r1);
+    kt_track_report_free(&r2);
 }
 
 KT_TEST(frames_are_placed_by_timestamp)
@@ -404,6 +475,84 @@ KT_TEST(bad_inputs_are_named)
     KT_ASSERT(t == NULL);
 }
 
+static int file_exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0;
+}
+
+KT_TEST(truncated_and_foreign_inputs)
+{
+    KT_ASSERT(setup());
+    kt_marker_tracks *t = NULL;
+    /* An MJPG .avi cut in half: an error naming the file, no tracks, no overlay left. */
+    char *buf = NULL;
+    size_t len = 0;
+    KT_ASSERT(read_all(paths[0], &buf, &len) && len > 1000);
+    char cut[512], odir[512], opath[600];
+    snprintf(cut, sizeof cut, "%s/half.avi", dir);
+    snprintf(odir, sizeof odir, "%s/half_overlay", dir);
+    snprintf(opath, sizeof opath, "%s/cam0_overlay.avi", odir);
+    mkdir(odir, 0755);
+    remove(opath);
+    FILE *f = fopen(cut, "wb");
+    KT_ASSERT(f && fwrite(buf, 1, len / 2, f) == len / 2);
+    fclose(f);
+    free(buf);
+    kt_track_camera half = tcams[0];
+    half.video_path = cut;
+    kt_track_input in = {&half, 1, fx.ms};
+    kt_tracker_options o = {0};
+    o.overlay_dir = odir;
+    kt_status s = kt_track_videos(&in, &o, NULL, &t, NULL);
+    printf("truncated video: status %d: %s\n", (int)s, kt_status_detail());
+    KT_ASSERT(s != KT_OK && t == NULL);
+    KT_ASSERT(strstr(kt_status_detail(), "half.avi") != NULL);
+    KT_ASSERT(!file_exists(opath));
+    /* An unreadable file (not a video at all). */
+    char junk[512];
+    snprintf(junk, sizeof junk, "%s/junk.avi", dir);
+    f = fopen(junk, "wb");
+    KT_ASSERT(f && fputs("not a video\n", f) >= 0);
+    fclose(f);
+    half.video_path = junk;
+    s = kt_track_videos(&in, NULL, NULL, &t, NULL);
+    printf("unreadable video: status %d: %s\n", (int)s, kt_status_detail());
+    KT_ASSERT(s != KT_OK && t == NULL && strstr(kt_status_detail(), "junk.avi"));
+    /* An unknown tag family: named in the error. */
+    kt_markerset *odd = NULL;
+    KT_ASSERT_OK(kt_markerset_clone(fx.ms, &odd));
+    snprintf(odd->family, sizeof odd->family, "%s", "tag99h99");
+    kt_track_input in2 = {tcams, 1, odd};
+    s = kt_track_videos(&in2, NULL, NULL, &t, NULL);
+    printf("unknown family: status %d: %s\n", (int)s, kt_status_detail());
+    KT_ASSERT(s != KT_OK && t == NULL && strstr(kt_status_detail(), "tag99h99"));
+    kt_markerset_destroy(odd);
+    /* A markerset with half of the worn tags: the others are counted and ignored. */
+    kt_markerset *sub = NULL;
+    KT_ASSERT_OK(kt_markerset_create(fx.ms->family, fx.ms->tag_size, &sub));
+    for (size_t k = 0; k < fx.ms->tag_count; k += 2) {
+        kt_markerset_tag_desc d;
+        d.id = fx.ms->tags[k].id;
+        d.bone = fx.ms->tags[k].bone;
+        d.size = fx.ms->tags[k].size;
+        d.pose = fx.ms->tags[k].pose;
+        d.calibrate = 0;
+        KT_ASSERT_OK(kt_markerset_add_tag(sub, &d));
+    }
+    kt_track_input in3 = {tcams, 1, sub};
+    kt_track_report rep;
+    KT_ASSERT_OK(kt_track_videos(&in3, NULL, NULL, &t, &rep));
+    printf("subset markerset: %zu of %zu tags tracked, %zu detections of other ids ignored\n", t->marker_count,
+           fx.ms->tag_count, rep.cameras[0].foreign_detections);
+    KT_ASSERT(t->marker_count == sub->tag_count && rep.cameras[0].foreign_detections > 0);
+    for (size_t k = 0; k < t->marker_count; ++k)
+        KT_ASSERT(kt_markerset_find_tag(sub, t->tag_ids[k]) == (int)k);
+    kt_marker_tracks_destroy(t);
+    kt_track_report_free(&rep);
+    kt_markerset_destroy(sub);
+}
+
 KT_TEST_MAIN(frames_are_placed_by_timestamp, three_cameras_track_within_millimetres,
              roi_tracking_matches_full_frame_and_is_faster, one_and_two_threads_give_identical_sidecars,
-             one_camera_gives_single_view_poses, bad_inputs_are_named)
+             one_camera_accuracy_and_two_cameras_do_better, bad_inputs_are_named, truncated_and_foreign_inputs)
