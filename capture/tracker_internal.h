@@ -52,6 +52,11 @@ typedef struct kt__trk_cam {
     kt__trk_seen *seen;  /* [tag_count] */
     kt__trk_box *boxes;  /* [3 * tag_count]: regions, then recall regions */
     kt_tag_detection *acc; /* [capacity] */
+    struct {
+        int id;
+        double p[8];
+    } *redo;               /* [capacity] detections dropped near a cut region edge */
+    size_t redo_count;
     size_t capacity;
     int frames_since_full;
     kt_video_writer *overlay;

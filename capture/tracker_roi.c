@@ -19,6 +19,10 @@
 #include "capture/tracker_internal.h"
 
 #define KT__ALIGN 16
+/* A region's detection keeps this much from a cut edge of the region: px plus a fraction
+ * of the tag's size (about one cell of tag36h11's quiet ring). */
+#define KT__EDGE_MARGIN_PX 2.0
+#define KT__EDGE_MARGIN_FRACTION 0.15
 
 static double kt__now(void)
 {
@@ -222,7 +226,34 @@ kt_status kt__trk_detect_box(kt__trk_cam *c, const kt_image *img, const kt__trk_
     kt_status s = kt_tag_detector_detect(c->det, &view, &d, &n);
     if (s != KT_OK)
         return s;
-    kt__accumulate(c, d, n, b->x0, b->y0, new_only, 0, count);
+    /* A tag near a cut edge of the region is dropped: part of its quiet ring or of the
+     * threshold tiles around it is missing, so its quad can differ from the full frame's
+     * (the tag is fully inside its own, padded region, and found there). */
+    size_t kept = 0;
+    for (size_t i = 0; i < n; ++i) {
+        int ok = 1;
+        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (int q = 0; q < 4; ++q)
+            for (int a = 0; a < 2; ++a) {
+                lo[a] = fmin(lo[a], d[i].corners[q][a]);
+                hi[a] = fmax(hi[a], d[i].corners[q][a]);
+            }
+        double m = KT__EDGE_MARGIN_PX + KT__EDGE_MARGIN_FRACTION * sqrt((hi[0] - lo[0]) * (hi[1] - lo[1]));
+        ok = (b->x0 == 0 || lo[0] >= m) && (b->y0 == 0 || lo[1] >= m) && (b->x1 == c->width || hi[0] <= view.width - m) &&
+             (b->y1 == c->height || hi[1] <= view.height - m);
+        if (ok) {
+            d[kept++] = d[i];
+        } else if (c->redo_count < c->capacity && kt__trk_tag_index(c->ms, d[i].id) >= 0) {
+            /* Searched again in a region centred on it (kt__redo). */
+            double *p = c->redo[c->redo_count].p;
+            for (int q = 0; q < 4; ++q) {
+                p[2 * q] = d[i].corners[q][0] + b->x0;
+                p[2 * q + 1] = d[i].corners[q][1] + b->y0;
+            }
+            c->redo[c->redo_count++].id = d[i].id;
+        }
+    }
+    kt__accumulate(c, d, kept, b->x0, b->y0, new_only, 0, count);
     return KT_OK;
 }
 
@@ -280,8 +311,28 @@ static void kt__update_seen(kt__trk_cam *c, int64_t k, size_t count)
     }
 }
 
+/* Tags dropped near a cut region edge and not found elsewhere: once more, in a region
+ * centred on where they were seen. */
+static kt_status kt__redo(kt__trk_cam *c, const kt_image *img, size_t *count)
+{
+    const size_t n = c->redo_count;
+    for (size_t i = 0; i < n; ++i) {
+        size_t j = 0;
+        while (j < *count && c->acc[j].id != c->redo[i].id)
+            ++j;
+        kt__trk_box b;
+        if (j < *count || !kt__trk_box_around(c, c->redo[i].p, 0.0, &b))
+            continue;
+        kt_status s = kt__trk_detect_box(c, img, &b, 1, count);
+        if (s != KT_OK)
+            return s;
+    }
+    return KT_OK;
+}
+
 kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, size_t *count_out)
 {
+    c->redo_count = 0;
     double t0 = kt__now();
     size_t count = 0;
     double area = 1.0;
@@ -303,6 +354,8 @@ kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, siz
             c->frames_since_full++;
         if (s == KT_OK && !full && !c->o->no_recall)
             s = kt__trk_recall(c, img, k, &count);
+        if (s == KT_OK && !full)
+            s = kt__redo(c, img, &count);
     }
     if (s == KT_OK && full)
         s = kt__detect_full(c, img, &count);
@@ -384,7 +437,8 @@ kt_status kt__trk_cam_init(kt__trk_cam *c, int width, int height)
     c->seen = calloc(nt, sizeof *c->seen);
     c->boxes = calloc(3 * nt, sizeof *c->boxes);
     c->acc = calloc(c->capacity, sizeof *c->acc);
-    if (!c->seen || !c->boxes || !c->acc)
+    c->redo = calloc(c->capacity, sizeof *c->redo);
+    if (!c->seen || !c->boxes || !c->acc || !c->redo)
         return kt_fail(KT_ERR_OUT_OF_MEMORY, "tracker: camera state");
     return KT_OK;
 }
@@ -399,6 +453,7 @@ void kt__trk_cam_free(kt__trk_cam *c)
     free(c->seen);
     free(c->boxes);
     free(c->acc);
+    free(c->redo);
     for (size_t q = 0; q < KT__TRK_QUEUE; ++q)
         free(c->slots[q].d);
     memset(c, 0, sizeof *c);

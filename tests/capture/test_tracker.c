@@ -343,7 +343,8 @@ KT_TEST(one_and_two_threads_give_identical_sidecars)
     kt_track_report_free(&rb);
 }
 
-/* Errors against the truth over the tag-frames camera 0 sees (>= MIN_SIZE_PX), and the
+/* Errors against the truth over the tag-frames camera 0 sees (>= MIN_SIZE_PX; need_cam1
+ * nonzero: camera need_cam1 too), and the
  * fraction of them tracked. Only tag-frames tracked by both runs enter the comparison
  * when `other` is given, so two runs are compared on the same set. */
 typedef struct cam0_errors {
@@ -351,7 +352,7 @@ typedef struct cam0_errors {
     size_t visible, n;
 } cam0_errors;
 
-static cam0_errors cam0_accuracy(const kt_marker_tracks *t, const kt_marker_tracks *other)
+static cam0_errors cam0_accuracy(const kt_marker_tracks *t, const kt_marker_tracks *other, int need_cam1)
 {
     cam0_errors e = {0};
     double sp = 0.0, so = 0.0;
@@ -359,6 +360,8 @@ static cam0_errors cam0_accuracy(const kt_marker_tracks *t, const kt_marker_trac
     for (size_t f = 0; f < frames && f < t->frame_count; ++f)
         for (size_t k = 0; k < MAX_TAGS; ++k) {
             if (!vis_cam[0][f][k] || size_cam[0][f][k] < MIN_SIZE_PX)
+                continue;
+            if (need_cam1 && (!vis_cam[need_cam1][f][k] || size_cam[need_cam1][f][k] < MIN_SIZE_PX))
                 continue;
             ++e.visible;
             const kt_marker_sample *s = kt_marker_tracks_at_const(t, f, k);
@@ -387,20 +390,33 @@ KT_TEST(one_camera_accuracy_and_two_cameras_do_better)
     KT_ASSERT(setup());
     kt_marker_tracks *t1 = NULL, *t2 = NULL;
     kt_track_report r1, r2;
-    double s1, s2;
+    double s1;
     KT_ASSERT_OK(run(1, 1, 0, NULL, &t1, &r1, &s1, NULL));
-    KT_ASSERT_OK(run(2, 2, 0, NULL, &t2, &r2, &s2, NULL));
+    /* The partner of camera 0: the camera sharing most of its visible tag-frames. */
+    size_t partner = 1, shared[CAMS] = {0};
+    for (size_t c = 1; c < CAMS; ++c) {
+        for (size_t f = 0; f < frames; ++f)
+            for (size_t k = 0; k < MAX_TAGS; ++k)
+                shared[c] += vis_cam[0][f][k] && vis_cam[c][f][k] && size_cam[0][f][k] >= MIN_SIZE_PX &&
+                             size_cam[c][f][k] >= MIN_SIZE_PX;
+        if (shared[c] > shared[partner])
+            partner = c;
+    }
+    kt_track_camera pair[2] = {tcams[0], tcams[partner]};
+    kt_track_input in2 = {pair, 2, fx.ms};
+    kt_tracker_options o2 = {0};
+    KT_ASSERT_OK(kt_track_videos(&in2, &o2, NULL, &t2, &r2));
     size_t mv = 0;
     for (size_t k = 0; k < r1.tag_count; ++k)
         mv += r1.tags[k].frames_multiview;
     KT_ASSERT(mv == 0);
-    cam0_errors one = cam0_accuracy(t1, NULL), one_common = cam0_accuracy(t1, t2), two = cam0_accuracy(t2, t1);
+    cam0_errors one = cam0_accuracy(t1, NULL, 0), one_common = cam0_accuracy(t1, t2, (int)partner), two = cam0_accuracy(t2, t1, (int)partner);
     printf("one %dx%d camera, actor ~2.4 m: %zu tag-frames visible >= %.0f px, %.1f %% tracked; centre RMS %.2f mm, "
            "orientation RMS %.2f deg\n",
            W, H, one.visible, MIN_SIZE_PX, 100.0 * one.recall, one.pos_rms_mm, one.ori_rms_deg);
-    printf("same %zu tag-frames: one camera %.2f mm / %.2f deg, two cameras %.2f mm / %.2f deg\n", one_common.n,
+    printf("%zu tag-frames visible to cameras 0 and %zu, tracked by both runs: one camera %.2f mm / %.2f deg, two cameras %.2f mm / %.2f deg\n", one_common.n, partner,
            one_common.pos_rms_mm, one_common.ori_rms_deg, two.pos_rms_mm, two.ori_rms_deg);
-    KT_ASSERT(one.visible > 100 && one_common.n > 100);
+    KT_ASSERT(one.visible > 100 && one_common.n >= 20);
     /* Bounds (THRESHOLDS below) from the single-view error model: a 5 cm tag at 2.4 m is
      * ~28 px wide here (fx ~ 1370 px); with ~0.1-0.2 px corner noise its depth, fixed by
      * the apparent size, is uncertain by ~ Z * sigma / size ~ 1 % of 2.4 m, and its
