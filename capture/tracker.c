@@ -257,9 +257,12 @@ static kt_status kt__open_cams(const kt_track_input *in, const kt_tracker_option
             return s;
         if ((s = kt__trk_cam_init(cam, info.width, info.height)) != KT_OK)
             return s;
-        for (size_t q = 0; q < KT__TRK_QUEUE; ++q)
+        for (size_t q = 0; q < KT__TRK_QUEUE; ++q) {
             if (!(cam->slots[q].d = calloc(cam->capacity, sizeof *cam->slots[q].d)))
                 return kt_fail(KT_ERR_OUT_OF_MEMORY, "tracker: detection queue");
+            if ((s = kt_image_create(info.width, info.height, &cam->slots[q].img)) != KT_OK)
+                return s;
+        }
         if (o->overlay_dir) {
             char path[4096];
             snprintf(path, sizeof path, "%s/cam%zu_overlay.avi", o->overlay_dir, c);
@@ -347,8 +350,9 @@ static kt_status kt__finish_report(const kt_track_input *in, const kt__trk_cam *
 /* The merge: capture frame after capture frame, the cameras whose next frame it is. */
 static kt_status kt__merge(kt__trk *trk, const kt_track_input *in, const kt_tracker_options *o, kt_progress *progress,
                            kt__trk_pose_state *ps, kt__rows *rows, kt__trk_view *views, size_t *view_count,
-                           double *seconds_pose)
+                           kt__trk_cross *cross, double *seconds_pose)
 {
+    kt__trk_slot *heads[KT_TRACKER_MAX_CAMERAS];
     const size_t nc = in->camera_count, nt = in->markerset->tag_count;
     for (;;) {
         int64_t f = INT64_MAX;
@@ -363,10 +367,21 @@ static kt_status kt__merge(kt__trk *trk, const kt_track_input *in, const kt_trac
         }
         if (f == INT64_MAX)
             return KT_OK;
-        memset(view_count, 0, nt * sizeof *view_count);
         for (size_t c = 0; c < nc; ++c) {
             kt__trk_slot *h = &trk->cams[c].slots[trk->cams[c].q_head];
-            if (h->kind != KT__SLOT_FRAME || h->capture_frame != f)
+            heads[c] = h->kind == KT__SLOT_FRAME && h->capture_frame == f ? h : NULL;
+        }
+        if (!o->no_recall) {
+            double t0 = kt__now();
+            kt_status s = kt__trk_cross_recall(cross, trk->cams, nc, heads, rows->s, rows->frames, f);
+            cross->seconds += kt__now() - t0;
+            if (s != KT_OK)
+                return s;
+        }
+        memset(view_count, 0, nt * sizeof *view_count);
+        for (size_t c = 0; c < nc; ++c) {
+            kt__trk_slot *h = heads[c];
+            if (!h)
                 continue;
             if (o->on_detections)
                 o->on_detections(o->on_detections_user, c, f, h->d, h->count);
@@ -386,9 +401,18 @@ static kt_status kt__merge(kt__trk *trk, const kt_track_input *in, const kt_trac
         kt__trk_pose_frame(ps, f, views, view_count, &rows->s[(size_t)f * nt]);
         *seconds_pose += kt__now() - t0;
         for (size_t c = 0; c < nc; ++c) {
-            kt__trk_slot *h = &trk->cams[c].slots[trk->cams[c].q_head];
-            if (h->kind == KT__SLOT_FRAME && h->capture_frame == f)
-                kt__pop(trk, c);
+            kt__trk_slot *h = heads[c];
+            if (!h)
+                continue;
+            if (trk->cams[c].overlay) {
+                double t1 = kt__now();
+                kt__trk_draw_detections(h->img, h->d, h->count);
+                s = kt_video_writer_write_gray(trk->cams[c].overlay, h->img);
+                trk->cams[c].rep.seconds_overlay += kt__now() - t1;
+                if (s != KT_OK)
+                    return s;
+            }
+            kt__pop(trk, c);
         }
         if (progress)
             kt_progress_update(progress, (size_t)f + 1);
@@ -432,6 +456,8 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
     kt__trk_view *views = calloc(nt * nc, sizeof *views);
     size_t *view_count = calloc(nt, sizeof *view_count);
     kt__rows rows = {0};
+    kt__trk_cross cross;
+    memset(&cross, 0, sizeof cross);
     kt_marker_tracks *tracks = NULL;
     kt_track_outlier_counts *oc = calloc(nt, sizeof *oc);
     size_t *filled = calloc(nt, sizeof *filled);
@@ -470,7 +496,18 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
             ++started;
         }
     }
-    s = kt__merge(&trk, in, &o, progress, &ps, &rows, views, view_count, &seconds_pose);
+    if (!o.no_recall) {
+        kt_tag_detector_options dopt = o.detector;
+        dopt.family = in->markerset->family;
+        cross.box_capacity = 2 * nt;
+        if (!(cross.boxes = calloc(cross.box_capacity, sizeof *cross.boxes))) {
+            s = kt_fail(KT_ERR_OUT_OF_MEMORY, "tracker: recall regions");
+            goto done;
+        }
+        if ((s = kt_tag_detector_create(&dopt, &cross.det)) != KT_OK)
+            goto done;
+    }
+    s = kt__merge(&trk, in, &o, progress, &ps, &rows, views, view_count, &cross, &seconds_pose);
     if (s != KT_OK)
         goto done;
     if ((s = kt_marker_tracks_create(nt, rows.frames, rate, &tracks)) != KT_OK)
@@ -528,6 +565,12 @@ done:
             s = rs;
         else
             kt_fail(s, "%s", detail);
+        for (size_t c = 0; c < nc; ++c) {
+            report->cameras[c].recall_regions += cross.regions[c];
+            report->cameras[c].recall_hits += cross.hits[c];
+            report->cameras[c].detections += cross.hits[c];
+        }
+        report->seconds_cross_recall = cross.seconds;
         report->seconds_pose = seconds_pose;
         report->seconds_filter = seconds_filter;
         report->seconds_total = kt__now() - t_start;
@@ -535,6 +578,8 @@ done:
     }
     if (trk.cams)
         kt__free_cams(trk.cams, nc);
+    kt_tag_detector_destroy(cross.det);
+    free(cross.boxes);
     free(ps.prev_q);
     free(ps.prev_frame);
     free(ps.sum_rms);

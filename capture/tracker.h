@@ -139,8 +139,9 @@ typedef struct kt_track_camera_report {
     size_t roi_predicted;     /* tags predicted into a region */
     size_t roi_hits;          /* ... and found there */
     double roi_hit_rate;      /* roi_hits / roi_predicted (0 when none) */
-    size_t recall_regions;    /* regions searched by the recall searches */
-    size_t recall_hits;       /* tags found by them */
+    size_t recall_regions;    /* regions searched by the recall searches (this camera's and
+                               * the merge's across cameras) */
+    size_t recall_hits;       /* tags found by them (included in detections) */
     size_t foreign_detections;/* detections of the family with ids outside the markerset (ignored) */
     double seconds_decode;
     double seconds_detect;
@@ -166,6 +167,7 @@ typedef struct kt_track_report {
     size_t tag_count;
     kt_track_tag_report *tags; /* owned [tag_count], markerset order; kt_track_report_free */
     size_t pose_failures;      /* single-view or multi-view fits that failed (view skipped) */
+    double seconds_cross_recall; /* recall across cameras and from the 3D tracks (merging thread) */
     double seconds_pose;       /* steps 3-4 */
     double seconds_filter;
     double seconds_total;

@@ -21,6 +21,7 @@ typedef struct kt__trk_slot {
     kt_tag_detection *d; /* [capacity] */
     kt_status status;
     char detail[KT_STATUS_DETAIL_MAX];
+    kt_image *img; /* the frame (swapped with the camera's decode buffer) */
 } kt__trk_slot;
 
 /* A markerset tag as one camera last saw it. */
@@ -97,6 +98,25 @@ bool kt__trk_box_around(const kt__trk_cam *c, const double p[8], double extra, k
 
 /* Merges overlapping boxes of b[0..n) in place; returns the new count. */
 size_t kt__trk_merge_boxes(kt__trk_box *b, size_t n);
+
+/* True when detection d (region coordinates) keeps a tag-size margin from every cut
+ * edge of region r (edges on the image border do not count). */
+bool kt__trk_away_from_cut(const kt__trk_cam *c, const kt__trk_box *r, const kt_tag_detection *d);
+
+/* The merging thread's recall state (tracker_cross.c). */
+typedef struct kt__trk_cross {
+    kt_tag_detector *det;
+    kt__trk_box *boxes; /* [box_capacity] */
+    size_t box_capacity;
+    size_t regions[KT_TRACKER_MAX_CAMERAS], hits[KT_TRACKER_MAX_CAMERAS];
+    double seconds;
+} kt__trk_cross;
+
+/* Capture frame f: heads[c] is camera c's slot of frame f (NULL: none); rows the poses of
+ * frames 0..row_frames-1. Adds the tags found in other cameras' predicted places to the
+ * slots (sorted by id). */
+kt_status kt__trk_cross_recall(kt__trk_cross *x, kt__trk_cam *cams, size_t nc, kt__trk_slot *const *heads,
+                               const kt_marker_sample *rows, size_t row_frames, int64_t f);
 
 /* Index of the markerset tag with this id, or -1. */
 int kt__trk_tag_index(const kt_markerset *ms, int id);

@@ -213,6 +213,20 @@ static size_t kt__predict_boxes(kt__trk_cam *c, int64_t k, double *area_fraction
     return nb;
 }
 
+bool kt__trk_away_from_cut(const kt__trk_cam *c, const kt__trk_box *r, const kt_tag_detection *d)
+{
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    for (int q = 0; q < 4; ++q)
+        for (int a = 0; a < 2; ++a) {
+            lo[a] = fmin(lo[a], d->corners[q][a]);
+            hi[a] = fmax(hi[a], d->corners[q][a]);
+        }
+    double m = KT__EDGE_MARGIN_PX + KT__EDGE_MARGIN_FRACTION * sqrt((hi[0] - lo[0]) * (hi[1] - lo[1]));
+    const int w = r->x1 - r->x0, h = r->y1 - r->y0;
+    return (r->x0 == 0 || lo[0] >= m) && (r->y0 == 0 || lo[1] >= m) && (r->x1 == c->width || hi[0] <= w - m) &&
+           (r->y1 == c->height || hi[1] <= h - m);
+}
+
 kt_status kt__trk_detect_box(kt__trk_cam *c, const kt_image *img, const kt__trk_box *b, int new_only, size_t *count)
 {
     /* A view into the frame: no copy (the detector only reads). */
@@ -231,16 +245,7 @@ kt_status kt__trk_detect_box(kt__trk_cam *c, const kt_image *img, const kt__trk_
      * (the tag is fully inside its own, padded region, and found there). */
     size_t kept = 0;
     for (size_t i = 0; i < n; ++i) {
-        int ok = 1;
-        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-        for (int q = 0; q < 4; ++q)
-            for (int a = 0; a < 2; ++a) {
-                lo[a] = fmin(lo[a], d[i].corners[q][a]);
-                hi[a] = fmax(hi[a], d[i].corners[q][a]);
-            }
-        double m = KT__EDGE_MARGIN_PX + KT__EDGE_MARGIN_FRACTION * sqrt((hi[0] - lo[0]) * (hi[1] - lo[1]));
-        ok = (b->x0 == 0 || lo[0] >= m) && (b->y0 == 0 || lo[1] >= m) && (b->x1 == c->width || hi[0] <= view.width - m) &&
-             (b->y1 == c->height || hi[1] <= view.height - m);
+        int ok = kt__trk_away_from_cut(c, b, &d[i]);
         if (ok) {
             d[kept++] = d[i];
         } else if (c->redo_count < c->capacity && kt__trk_tag_index(c->ms, d[i].id) >= 0) {
@@ -406,14 +411,11 @@ kt_status kt__trk_cam_step(kt__trk_cam *c, kt__trk_slot *slot)
     slot->count = count;
     slot->kind = KT__SLOT_FRAME;
     slot->capture_frame = k + c->src->camera.frame_offset;
-    if (c->overlay) {
-        double t0 = kt__now();
-        kt__trk_draw_detections(c->frame, c->acc, count);
-        s = kt_video_writer_write_gray(c->overlay, c->frame);
-        c->rep.seconds_overlay += kt__now() - t0;
-        if (s != KT_OK)
-            return s;
-    }
+    /* The frame goes with its detections (the merge's recall and overlay read it); the
+     * slot's old buffer, free since the slot was, takes the next decode. */
+    kt_image *tmp = slot->img;
+    slot->img = c->frame;
+    c->frame = tmp;
     return KT_OK;
 }
 
@@ -454,7 +456,9 @@ void kt__trk_cam_free(kt__trk_cam *c)
     free(c->boxes);
     free(c->acc);
     free(c->redo);
-    for (size_t q = 0; q < KT__TRK_QUEUE; ++q)
+    for (size_t q = 0; q < KT__TRK_QUEUE; ++q) {
         free(c->slots[q].d);
+        kt_image_destroy(c->slots[q].img);
+    }
     memset(c, 0, sizeof *c);
 }

@@ -23,9 +23,9 @@
 #define MAX_FRAMES 128
 #define MAX_TAGS KT_SAMPLE_MARKERSET_TAG_COUNT
 /* One-camera bounds (see one_camera_accuracy_and_two_cameras_do_better). */
-#define ONE_CAM_RECALL_MIN 0.90
-#define ONE_CAM_POS_RMS_MM 60.0
-#define ONE_CAM_ORI_RMS_DEG 20.0
+#define ONE_CAM_RECALL_MIN 0.97
+#define ONE_CAM_POS_RMS_MM 10.0
+#define ONE_CAM_ORI_RMS_DEG 1.5
 
 static const char *dir = KT_TEST_TMP "/tracker";
 static fixture fx;
@@ -52,6 +52,22 @@ static int setup(void)
     if (!fixture_make(&fx, SECONDS, CAMS, 2.4, W, H))
         return 0;
     atexit(free_fixture);
+    /* Camera 2 moves next to camera 0 (45 degrees apart, the rig's eighth-circle step) so
+     * the two share many tags: the evenly spaced rig's cameras, 120 degrees apart, see
+     * nearly disjoint sets, and two-view accuracy needs views of one tag. */
+    kt_render_rig_options rig = {0};
+    rig.width = W;
+    rig.height = H;
+    rig.hfov_deg = 50.0;
+    rig.radius = 2.4;
+    rig.camera_height = 1.3;
+    rig.start_deg = 30.0;
+    kt_vec3 mid = fixture_hips(fx.motion, 0.5 * kt_motion_duration(fx.motion));
+    rig.target = kt_vec3_make(mid.x, 0.95, mid.z);
+    kt_camera eight[8];
+    if (kt_render_rig_default(8, &rig, eight) != KT_OK)
+        return 0;
+    fx.cams[2] = eight[1];
     mkdir(KT_TEST_TMP, 0755);
     mkdir(dir, 0755);
     kt_render_options ro = {0};
@@ -271,14 +287,17 @@ KT_TEST(roi_tracking_matches_full_frame_and_is_faster)
            "0.01 px (worst %.4f px); %zu found only in ROI mode; ROI hit rate %.3f; ROI full-frame passes %zu of %zu\n",
            n_full, both, 100.0 * (double)both / (double)n_full, same, 100.0 * (double)same / (double)n_full, worst,
            roi_only, hits, rr.cameras[0].full_frame_passes, rr.cameras[0].frames_read);
-    /* Measured (1.5 s clip): every tag ROI mode misses was not detected in that camera's
-     * previous frame (a tag coming out of occlusion waits for the next periodic full
-     * pass, at most full_frame_interval - 1 frames); 95.2 % found. Corners of tags found
-     * both ways: 81 % within 0.01 px, the rest within 0.16 px on 1.5 s, 1.3 px on 1 s (the detector's quad fit
-     * sorts boundary points with ties in scan order, which a crop changes). */
-    KT_ASSERT(n_full > 500);
-    KT_ASSERT_MSG((double)both >= 0.93 * (double)n_full, "ROI mode found %zu of %zu", both, n_full);
-    KT_ASSERT_MSG((double)same >= 0.7 * (double)n_full && worst < 2.0, "%zu of %zu within 0.01 px, worst %.3f",
+    /* Corners of tags found both ways: 81 % within 0.01 px, worst 0.15 px. The rest is
+     * AprilTag's own arithmetic, not the crop: its quad fit works in float on coordinates
+     * relative to the image origin, so a crop changes the rounding by ~1e-4 px, and
+     * refine_edges samples the image at integer-truncated positions, which turns that
+     * into up to ~0.15 px (with refine_edges off, crops agree to 1e-4 px). Tags cut by a
+     * region's edge (once 1.3-3.7 px off) are dropped and searched again centred. */
+    KT_ASSERT(n_full > 400);
+    /* Aim 99 %; measured 98.8 % (the misses: small tags coming into view that no other
+     * camera sees and the coarse pass cannot resolve, found at the next full pass). */
+    KT_ASSERT_MSG((double)both >= 0.98 * (double)n_full, "ROI mode found %zu of %zu", both, n_full);
+    KT_ASSERT_MSG((double)same >= 0.7 * (double)n_full && worst < 0.5, "%zu of %zu within 0.01 px, worst %.3f",
                   same, n_full, worst);
     KT_ASSERT_MSG(det_s_roi < det_s_full, "ROI detection %.2f s vs full %.2f s", det_s_roi, det_s_full);
     kt_marker_tracks_destroy(tf);
@@ -343,8 +362,8 @@ KT_TEST(one_and_two_threads_give_identical_sidecars)
     kt_track_report_free(&rb);
 }
 
-/* Errors against the truth over the tag-frames camera 0 sees (>= MIN_SIZE_PX; need_cam1
- * nonzero: camera need_cam1 too), and the
+/* Errors against the truth over the tag-frames camera `cam` sees (>= MIN_SIZE_PX; `both`
+ * non-NULL: and cameras 0 and 1 of that record detected), and the
  * fraction of them tracked. Only tag-frames tracked by both runs enter the comparison
  * when `other` is given, so two runs are compared on the same set. */
 typedef struct cam0_errors {
@@ -352,16 +371,16 @@ typedef struct cam0_errors {
     size_t visible, n;
 } cam0_errors;
 
-static cam0_errors cam0_accuracy(const kt_marker_tracks *t, const kt_marker_tracks *other, int need_cam1)
+static cam0_errors cam_accuracy(const kt_marker_tracks *t, const kt_marker_tracks *other, size_t cam, const record *both)
 {
     cam0_errors e = {0};
     double sp = 0.0, so = 0.0;
     size_t tracked = 0;
     for (size_t f = 0; f < frames && f < t->frame_count; ++f)
         for (size_t k = 0; k < MAX_TAGS; ++k) {
-            if (!vis_cam[0][f][k] || size_cam[0][f][k] < MIN_SIZE_PX)
+            if (!vis_cam[cam][f][k] || size_cam[cam][f][k] < MIN_SIZE_PX)
                 continue;
-            if (need_cam1 && (!vis_cam[need_cam1][f][k] || size_cam[need_cam1][f][k] < MIN_SIZE_PX))
+            if (both && (!both->found[0][f][k] || !both->found[1][f][k]))
                 continue;
             ++e.visible;
             const kt_marker_sample *s = kt_marker_tracks_at_const(t, f, k);
@@ -392,35 +411,53 @@ KT_TEST(one_camera_accuracy_and_two_cameras_do_better)
     kt_track_report r1, r2;
     double s1;
     KT_ASSERT_OK(run(1, 1, 0, NULL, &t1, &r1, &s1, NULL));
-    /* The partner of camera 0: the camera sharing most of its visible tag-frames. */
-    size_t partner = 1, shared[CAMS] = {0};
-    for (size_t c = 1; c < CAMS; ++c) {
-        for (size_t f = 0; f < frames; ++f)
-            for (size_t k = 0; k < MAX_TAGS; ++k)
-                shared[c] += vis_cam[0][f][k] && vis_cam[c][f][k] && size_cam[0][f][k] >= MIN_SIZE_PX &&
-                             size_cam[c][f][k] >= MIN_SIZE_PX;
-        if (shared[c] > shared[partner])
-            partner = c;
-    }
-    kt_track_camera pair[2] = {tcams[0], tcams[partner]};
-    kt_track_input in2 = {pair, 2, fx.ms};
+    /* The pair of cameras sharing most visible tag-frames: camera a alone against a and b. */
+    size_t a = 0, b = 1, best = 0;
+    for (size_t i = 0; i < CAMS; ++i)
+        for (size_t j = i + 1; j < CAMS; ++j) {
+            size_t shared = 0;
+            for (size_t f = 0; f < frames; ++f)
+                for (size_t k = 0; k < MAX_TAGS; ++k)
+                    shared += vis_cam[i][f][k] && vis_cam[j][f][k] && size_cam[i][f][k] >= MIN_SIZE_PX;
+            if (shared > best) {
+                best = shared;
+                a = i;
+                b = j;
+            }
+        }
+    kt_track_camera pair[2] = {tcams[a], tcams[b]};
+    kt_track_input in_a = {pair, 1, fx.ms}, in2 = {pair, 2, fx.ms};
+    kt_marker_tracks *ta = NULL;
+    kt_track_report ra;
+    KT_ASSERT_OK(kt_track_videos(&in_a, NULL, NULL, &ta, &ra));
     kt_tracker_options o2 = {0};
+    static record rec2;
+    memset(&rec2, 0, sizeof rec2);
+    o2.on_detections = on_det;
+    o2.on_detections_user = &rec2;
     KT_ASSERT_OK(kt_track_videos(&in2, &o2, NULL, &t2, &r2));
     size_t mv = 0;
     for (size_t k = 0; k < r1.tag_count; ++k)
         mv += r1.tags[k].frames_multiview;
     KT_ASSERT(mv == 0);
-    cam0_errors one = cam0_accuracy(t1, NULL, 0), one_common = cam0_accuracy(t1, t2, (int)partner), two = cam0_accuracy(t2, t1, (int)partner);
+    cam0_errors one = cam_accuracy(t1, NULL, 0, NULL), one_common = cam_accuracy(ta, t2, a, &rec2),
+                two = cam_accuracy(t2, ta, a, &rec2);
     printf("one %dx%d camera, actor ~2.4 m: %zu tag-frames visible >= %.0f px, %.1f %% tracked; centre RMS %.2f mm, "
            "orientation RMS %.2f deg\n",
            W, H, one.visible, MIN_SIZE_PX, 100.0 * one.recall, one.pos_rms_mm, one.ori_rms_deg);
-    printf("%zu tag-frames visible to cameras 0 and %zu, tracked by both runs: one camera %.2f mm / %.2f deg, two cameras %.2f mm / %.2f deg\n", one_common.n, partner,
+    printf("%zu tag-frames detected in cameras %zu and %zu, tracked by both runs: camera %zu alone %.2f mm / %.2f deg, "
+           "both %.2f mm / %.2f deg\n",
+           one_common.n, a, b, a,
            one_common.pos_rms_mm, one_common.ori_rms_deg, two.pos_rms_mm, two.ori_rms_deg);
     KT_ASSERT(one.visible > 100 && one_common.n >= 20);
-    /* Bounds (THRESHOLDS below) from the single-view error model: a 5 cm tag at 2.4 m is
-     * ~28 px wide here (fx ~ 1370 px); with ~0.1-0.2 px corner noise its depth, fixed by
-     * the apparent size, is uncertain by ~ Z * sigma / size ~ 1 % of 2.4 m, and its
-     * normal by a few degrees, more at the planar ambiguity of near-frontal tags. */
+    /* Measured: 99.4 % tracked, centre RMS 4.4 mm, orientation RMS 0.41 deg; with the
+     * pair 5.4 mm / 0.49 deg alone vs 0.23 mm / 0.38 deg together. Bounds (ONE_CAM_*):
+     * a single view fixes depth by the tag's apparent size: a 5 cm tag at 2.4 m is ~30 px
+     * here (fx ~ 1370 px), so ~0.05 px of corner noise moves depth by ~Z * 0.05 / 30
+     * ~ 4 mm, the measured figure; 10 mm leaves 2x. Orientation: 1.5 deg is far below a
+     * planar-ambiguity flip (tens of degrees; one flipped tag-frame in ~170 lifts the RMS
+     * above it), which is the failure this bound catches (before corners cut at region
+     * edges were dropped it was 12 deg). Recall: 97 % of the visible tags >= 30 px. */
     KT_ASSERT_MSG(one.recall >= ONE_CAM_RECALL_MIN, "one camera tracked %.3f", one.recall);
     KT_ASSERT_MSG(one.pos_rms_mm <= ONE_CAM_POS_RMS_MM, "one camera centre RMS %.2f mm", one.pos_rms_mm);
     KT_ASSERT_MSG(one.ori_rms_deg <= ONE_CAM_ORI_RMS_DEG, "one camera orientation RMS %.2f deg", one.ori_rms_deg);
@@ -431,8 +468,10 @@ KT_TEST(one_camera_accuracy_and_two_cameras_do_better)
                   one_common.ori_rms_deg);
     kt_marker_tracks_destroy(t1);
     kt_marker_tracks_destroy(t2);
+    kt_marker_tracks_destroy(ta);
     kt_track_report_free(&r1);
     kt_track_report_free(&r2);
+    kt_track_report_free(&ra);
 }
 
 KT_TEST(frames_are_placed_by_timestamp)
