@@ -59,7 +59,7 @@ kt_status kt_tracker_options_validate(const kt_tracker_options *o)
     return KT_OK;
 }
 
-kt_tracker_options kt__trk_resolve(const kt_tracker_options *in, size_t cameras)
+kt_tracker_options kt__trk_resolve(const kt_tracker_options *in)
 {
     kt_tracker_options o = {0};
     if (in)
@@ -74,8 +74,6 @@ kt_tracker_options kt__trk_resolve(const kt_tracker_options *in, size_t cameras)
         o.roi_max_area = KT_TRACKER_ROI_MAX_AREA_DEFAULT;
     if (o.threads == 0)
         o.threads = 2;
-    if ((size_t)o.threads > cameras)
-        o.threads = (int)cameras;
     if (o.continuity_frames == 0)
         o.continuity_frames = KT_TRACKER_CONTINUITY_FRAMES_DEFAULT;
     if (o.view_agreement == 0.0)
@@ -433,14 +431,17 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
     if (s != KT_OK)
         return s;
     const size_t nc = in->camera_count, nt = in->markerset->tag_count;
-    kt_tracker_options o = kt__trk_resolve(opts, nc);
+    kt_tracker_options o = kt__trk_resolve(opts);
     if (o.filter.cutoff_hz < 0.0)
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: filter cutoff_hz %g, expected >= 0", o.filter.cutoff_hz);
 
     kt__trk trk;
     memset(&trk, 0, sizeof trk);
     trk.n = nc;
-    trk.threads = o.threads;
+    /* Detection workers: up to one per camera; with threads to spare (>= 2 per camera)
+     * each camera also decodes on a thread of its own. */
+    trk.threads = (size_t)o.threads > nc ? (int)nc : o.threads;
+    const int decoders = (size_t)o.threads >= 2 * nc;
     trk.cams = calloc(nc, sizeof *trk.cams);
     kt__trk_pose_state ps;
     memset(&ps, 0, sizeof ps);
@@ -474,6 +475,12 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
         ps.prev_frame[t] = INT64_MIN;
     if ((s = kt__open_cams(in, &o, trk.cams, &rate)) != KT_OK)
         goto done;
+    for (size_t c = 0; c < nc && decoders; ++c) {
+        kt__trk_cam *cam = &trk.cams[c];
+        cam->decoder = &cam->decoder_store;
+        if ((s = kt__trk_decoder_start(cam->decoder, cam->reader, cam->width, cam->height)) != KT_OK)
+            goto done;
+    }
     if (progress) {
         kt_video_info info = kt_video_reader_info(trk.cams[0].reader);
         kt_progress_begin(progress, "track", info.frame_count);
@@ -556,6 +563,12 @@ done:
     }
     if (progress && trk.cams && s == KT_OK)
         kt_progress_end(progress);
+    for (size_t c = 0; c < nc && trk.cams; ++c)
+        if (trk.cams[c].decoder) {
+            kt__trk_decoder_stop(trk.cams[c].decoder);
+            trk.cams[c].rep.seconds_decode = trk.cams[c].decoder->seconds;
+            trk.cams[c].decoder = NULL;
+        }
     if (report && trk.cams) {
         char detail[KT_STATUS_DETAIL_MAX];
         snprintf(detail, sizeof detail, "%s", kt_status_detail());

@@ -29,7 +29,7 @@ kt_status kt_tag_tracker_create(const kt_markerset *ms, const kt_camera *camera,
     kt_tag_tracker *t = calloc(1, sizeof *t);
     if (!t)
         return kt_fail(KT_ERR_OUT_OF_MEMORY, "tag tracker");
-    t->o = kt__trk_resolve(o, 1);
+    t->o = kt__trk_resolve(o);
     t->camera = *camera;
     t->last_slot = -1;
     t->cam.ms = ms;

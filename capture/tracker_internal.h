@@ -24,6 +24,32 @@ typedef struct kt__trk_slot {
     kt_image *img; /* the frame (swapped with the camera's decode buffer) */
 } kt__trk_slot;
 
+/* Decoded frames queued between a camera's decoding thread and its detection. */
+#define KT__DEC_RING 3
+
+typedef struct kt__trk_decoder {
+    kt_video_reader *reader; /* borrowed from the camera */
+    kt_image *img[KT__DEC_RING];
+    double time[KT__DEC_RING];
+    int end[KT__DEC_RING];   /* this entry ends the stream (end of video or error) */
+    size_t head, count;
+    kt_status status;
+    char detail[KT_STATUS_DETAIL_MAX];
+    double seconds;          /* decode time (read by the owner after the thread ends) */
+    int stop, started, sync_ok;
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    pthread_t tid;
+} kt__trk_decoder;
+
+/* Starts decoding `reader` on its own thread into a ring of frames of width x height. */
+kt_status kt__trk_decoder_start(kt__trk_decoder *d, kt_video_reader *reader, int width, int height);
+/* The next frame, swapped into *frame (same size); *end at the end of the video; the
+ * reader's error once the frames before it are consumed. */
+kt_status kt__trk_decoder_next(kt__trk_decoder *d, kt_image **frame, double *time_s, int *end);
+/* Stops and joins the thread, frees the ring. Safe on a zeroed or failed decoder. */
+void kt__trk_decoder_stop(kt__trk_decoder *d);
+
 /* A markerset tag as one camera last saw it. */
 typedef struct kt__trk_seen {
     int tracked;      /* detected in this camera's last processed frame */
@@ -44,6 +70,8 @@ typedef struct kt__trk_cam {
     const kt_markerset *ms;
     const kt_tracker_options *o; /* resolved */
     kt_video_reader *reader;
+    kt__trk_decoder *decoder; /* NULL: the detecting thread decodes */
+    kt__trk_decoder decoder_store;
     kt_image *frame;
     int width, height;
     kt_tag_detector *det;
@@ -69,8 +97,8 @@ typedef struct kt__trk_cam {
     int worker_done;
 } kt__trk_cam;
 
-/* Options with the defaults filled in, for `cameras` cameras. */
-kt_tracker_options kt__trk_resolve(const kt_tracker_options *in, size_t cameras);
+/* Options with the defaults filled in. */
+kt_tracker_options kt__trk_resolve(const kt_tracker_options *in);
 
 /* Per-camera detection state (detectors, tag memory, buffers) for frames of width x height;
  * c->index, c->src (may be NULL), c->ms, c->o and c->camera set by the caller. */

@@ -380,8 +380,10 @@ kt_status kt__trk_cam_step(kt__trk_cam *c, kt__trk_slot *slot)
     for (;;) {
         double t0 = kt__now(), ts = 0.0;
         int end = 0;
-        kt_status s = kt_video_read_gray(c->reader, c->frame, &ts, &end);
-        c->rep.seconds_decode += kt__now() - t0;
+        kt_status s = c->decoder ? kt__trk_decoder_next(c->decoder, &c->frame, &ts, &end)
+                                 : kt_video_read_gray(c->reader, c->frame, &ts, &end);
+        if (!c->decoder)
+            c->rep.seconds_decode += kt__now() - t0;
         if (s != KT_OK)
             return s;
         if (end) {
@@ -447,6 +449,8 @@ kt_status kt__trk_cam_init(kt__trk_cam *c, int width, int height)
 
 void kt__trk_cam_free(kt__trk_cam *c)
 {
+    if (c->decoder)
+        kt__trk_decoder_stop(c->decoder);
     kt_video_close(c->reader);
     kt_image_destroy(c->frame);
     kt_tag_detector_destroy(c->det);

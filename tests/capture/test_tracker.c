@@ -360,6 +360,16 @@ KT_TEST(one_and_two_threads_give_identical_sidecars)
     kt_marker_tracks_destroy(b);
     kt_track_report_free(&ra);
     kt_track_report_free(&rb);
+    /* One camera, two threads: decoding runs on its own thread ahead of detection. */
+    KT_ASSERT_OK(run(1, 1, 0, NULL, &a, &ra, &sa, NULL));
+    KT_ASSERT_OK(run(1, 2, 0, NULL, &b, &rb, &sb, NULL));
+    printf("one camera: 1 thread %.2f s, 2 threads (decode + detect) %.2f s (%.2fx)\n", sa, sb, sa / sb);
+    KT_ASSERT(a->frame_count == b->frame_count && a->marker_count == b->marker_count);
+    KT_ASSERT(memcmp(a->samples, b->samples, a->frame_count * a->marker_count * sizeof *a->samples) == 0);
+    kt_marker_tracks_destroy(a);
+    kt_marker_tracks_destroy(b);
+    kt_track_report_free(&ra);
+    kt_track_report_free(&rb);
 }
 
 /* Errors against the truth over the tag-frames camera `cam` sees (>= MIN_SIZE_PX; `both`
