@@ -6,9 +6,12 @@
  *      capture frame k + camera.frame_offset);
  *   2. detect the markerset's tags (capture/detect.h), either on the full frame or in
  *      regions of interest around each tracked tag's predicted corners (constant velocity
- *      on the corners), with a full-frame pass every full_frame_interval frames and
- *      whenever a tracked tag is not found in its region.
+ *      on the corners), with a full-frame pass every full_frame_interval frames, and
+ *      recall searches for the tags not tracked (their last place, tags on the same bone,
+ *      a coarse full-frame pass; see the options);
  * Then per capture frame and tag (on the calling thread, in frame order):
+ *   2b. recall across cameras: tags a camera missed are searched where another camera's
+ *      detection of the same frame, or the tag's 3D track, puts them;
  *   3. single-view poses (capture/tag_pose.h: both IPPE solutions, refined, chosen by
  *      continuity with the tag's previous world orientation);
  *   4. tags seen by >= 2 cameras: the joint multi-view pose (kt_triangulate_tag); each
@@ -17,12 +20,14 @@
  *   5. the track filters (capture/track_filter.h): outliers, gaps, optional smoothing.
  *
  * Threads: steps 1-2 of each camera run on a worker thread (camera c on worker
- * c % threads); steps 3-5 on the caller's thread. A camera's detections depend only on its
- * own frames and history, and steps 3-5 see them in capture-frame order, so the result is
+ * c % min(threads, cameras)); with threads >= 2 x cameras each camera also decodes on a
+ * thread of its own; steps 2b-5 on the caller's thread. A camera's own detections depend
+ * only on its frames and history, step 2b only on the frame's detections and the poses
+ * of earlier frames, and steps 2b-5 see them in capture-frame order, so the result is
  * bit-identical for any thread count.
  *
- * Memory: one decoded frame per camera plus a bounded queue of detection lists; nothing
- * grows with the video except the tracks being built.
+ * Memory: a bounded queue of decoded frames with their detection lists per camera;
+ * nothing grows with the video except the tracks being built.
  */
 #ifndef KT_CAPTURE_TRACKER_H
 #define KT_CAPTURE_TRACKER_H
@@ -103,7 +108,8 @@ typedef struct kt_tracker_options {
     int no_recall;
     int recall_frames;
     double coarse_decimate;
-    /* Worker threads for decoding and detection; 0: min(cameras, 2). */
+    /* Threads for decoding and detection; 0: 2. Detection workers are min(threads,
+     * cameras); threads >= 2 x cameras adds a decoding thread per camera. */
     int threads;
     /* Pose: pixel sigma, LM iterations and the continuity thresholds of kt_tag_pose_choose. */
     kt_tag_pose_options pose;
