@@ -615,9 +615,11 @@ void kt_track_report_print(const kt_track_report *r, FILE *f)
 {
     if (!r || !f)
         return;
-    fprintf(f, "tracker: %zu frames at %.3f fps, %d thread(s), %.2f s (pose %.2f s, filter %.3f s), %zu failed fits\n",
-            r->frame_count, r->frame_rate, r->threads, r->seconds_total, r->seconds_pose, r->seconds_filter,
-            r->pose_failures);
+    fprintf(f,
+            "tracker: %zu frames at %.3f fps, %d thread(s), %.2f s (cross-camera recall %.2f s, pose %.2f s, filter "
+            "%.3f s), %zu failed fits\n",
+            r->frame_count, r->frame_rate, r->threads, r->seconds_total, r->seconds_cross_recall, r->seconds_pose,
+            r->seconds_filter, r->pose_failures);
     for (size_t c = 0; c < r->camera_count; ++c) {
         const kt_track_camera_report *k = &r->cameras[c];
         fprintf(f,

@@ -77,12 +77,16 @@ kt_status kt__trk_recall(kt__trk_cam *c, const kt_image *img, int64_t k, size_t 
         if (!s->ever || k - s->slot_last > c->o->recall_frames || kt__found(c, c->ms->tags[t].id, *count))
             continue;
         double gone = (double)(k - s->slot_last), steps = fmin(gone, KT__RECALL_VELOCITY_FRAMES), p[8], motion = 0.0;
+        double speed = 0.0;
         for (int q = 0; q < 8; ++q) {
             double v = s->have_vel ? s->vel[q] : 0.0;
             p[q] = s->c_last[q] + v * steps;
             motion = fmax(motion, fabs(v * steps));
+            speed = fmax(speed, fabs(v));
         }
-        kt__add_box(c, p, motion + fmin(KT__RECALL_GROWTH_PX * gone, KT__RECALL_GROWTH_MAX_PX), &nb);
+        /* The region covers the extrapolation and one more frame of the tag's motion: a
+         * tag lost from its region usually changed speed (a foot striking the floor). */
+        kt__add_box(c, p, motion + speed + fmin(KT__RECALL_GROWTH_PX * gone, KT__RECALL_GROWTH_MAX_PX), &nb);
     }
     /* Body structure: only the regions' detections so far serve as anchors. */
     const size_t anchors = *count;

@@ -538,6 +538,24 @@ KT_TEST(bad_inputs_are_named)
     kt_track_input in5 = input(1);
     KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_track_videos(&in5, &o, NULL, &t, NULL));
     KT_ASSERT(t == NULL);
+    /* The frame-by-frame API: a frame of another size, slots out of order. */
+    kt_tag_tracker *tt = NULL;
+    KT_ASSERT_OK(kt_tag_tracker_create(fx.ms, &fx.cams[0], NULL, &tt));
+    kt_image *small = NULL, *img = NULL;
+    KT_ASSERT_OK(kt_image_create(640, 360, &small));
+    KT_ASSERT_OK(kt_image_create(W, H, &img));
+    memset(img->buf, 128, img->stride * (size_t)H);
+    const kt_tag_detection *d = NULL;
+    size_t n = 99;
+    KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_tag_tracker_detect(tt, small, 0, &d, &n));
+    KT_ASSERT(strstr(kt_status_detail(), "640x360") != NULL);
+    KT_ASSERT_OK(kt_tag_tracker_detect(tt, img, 3, &d, &n));
+    KT_ASSERT(n == 0);
+    KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_tag_tracker_detect(tt, img, 3, &d, &n));
+    KT_ASSERT(kt_tag_tracker_report(tt).full_frame_passes == 1);
+    kt_image_destroy(small);
+    kt_image_destroy(img);
+    kt_tag_tracker_destroy(tt);
 }
 
 static int file_exists(const char *path)
