@@ -188,10 +188,10 @@ static void accuracy(int *kt__failed, const char *label, const kt_marker_tracks 
            "  position error mean %.2f mm, p95 %.2f, max %.2f; orientation error mean %.2f deg, p95 %.2f, max %.2f\n",
            label, visible, min_views, n, MIN_SIZE_PX, 100.0 * frac, pm, pp, px, om, op, ox);
     KT_ASSERT(n > 50);
-    /* Aim 95 %; measured 93.9 % (>= 1 camera) and 91.8 % (>= 2) on this clip: the
-     * detector itself misses oblique tags the truth calls visible (render_detect: 96 %),
-     * and ROI mode finds a tag coming out of occlusion only at the next full pass. */
-    KT_ASSERT_MSG(frac >= 0.90, "tracked %.3f of visible tags >= 30 px", frac);
+    /* Aim 95 %; measured 98.9 % (>= 1 camera and >= 2) with the recall searches (93.9 %
+     * and 91.8 % without, when a tag coming out of occlusion waited for the next full
+     * pass). The rest: oblique tags the detector itself misses (render_detect: 96 %). */
+    KT_ASSERT_MSG(frac >= 0.97, "tracked %.3f of visible tags >= 30 px", frac);
     KT_ASSERT_MSG(pm <= mean_mm_max && pp <= p95_mm_max, "position mean %.2f / p95 %.2f mm", pm, pp);
     KT_ASSERT_MSG(om <= mean_deg_max, "orientation mean %.2f deg", om);
 }
@@ -226,8 +226,8 @@ KT_TEST(three_cameras_track_within_millimetres)
     snprintf(name, sizeof name, "tag%d", fx.ms->tags[0].id);
     KT_ASSERT(strcmp(t->names[0], name) == 0);
     KT_ASSERT(rep.cameras[0].frames_read == frames && rep.cameras[0].frames_dropped == 0);
-    /* Measured: mean 3.3 / p95 9.3 mm, 0.41 deg (>= 1 camera); 4.1 / 10.8 mm, 0.44 deg
-     * (>= 2: most such tag-frames are still detected in one camera only). Bounds from the
+    /* Measured: mean 3.2 / p95 10.1 mm, 0.44 deg (>= 1 camera); 2.5 / 9.4 mm, 0.32 deg
+     * (>= 2; session 1, 1 s clip: 3.3 / 9.3, 0.41 and 4.1 / 10.8, 0.44). Bounds from the
      * measured figures with about 2x headroom: single views
      * are limited by depth from a tag's apparent size (~1 % of the distance for a 5 cm
      * tag at 2.4 m with 0.1 px corner noise), joint views by the baseline. */
