@@ -62,7 +62,8 @@ int main(int argc, char **argv)
         else if (strcmp(argv[i], "--no-recall") == 0)
             no_recall = 1;
         else {
-            fprintf(stderr, "usage: bench_track [--seconds S] [--coarse DECIMATE (negative: off)] [--interval FULL_FRAME_INTERVAL] [--no-recall]\n");
+            fprintf(stderr, "usage: bench_track [--seconds S] [--coarse DECIMATE (negative: off)] "
+                            "[--interval FULL_FRAME_INTERVAL] [--no-recall]\n");
             return 2;
         }
     }
@@ -185,10 +186,10 @@ int main(int argc, char **argv)
            (double)n_full / (double)n);
     printf("full-frame apriltag: %.1f fps (%.2f ms CPU/frame; wall %.2f ms)\n", (double)n / s_full,
            1e3 * s_full / (double)n, 1e3 * w_full / (double)n);
-    printf("kinetag tracker:     %.1f fps (%.2f ms CPU/frame; wall %.2f ms); %zu full-frame passes, %zu region passes, region hit rate "
-           "%.3f, %zu recall regions, %zu recall hits\n",
-           (double)n / s_trk, 1e3 * s_trk / (double)n, 1e3 * w_trk / (double)n, rep.full_frame_passes, rep.roi_passes, rep.roi_hit_rate,
-           rep.recall_regions, rep.recall_hits);
+    printf("kinetag tracker:     %.1f fps (%.2f ms CPU/frame; wall %.2f ms); %zu full-frame passes, %zu region "
+           "passes, region hit rate %.3f, %zu recall regions, %zu recall hits\n",
+           (double)n / s_trk, 1e3 * s_trk / (double)n, 1e3 * w_trk / (double)n, rep.full_frame_passes, rep.roi_passes,
+           rep.roi_hit_rate, rep.recall_regions, rep.recall_hits);
     printf("recall %.2f %% (%zu of %zu tag-views), corners within 0.01 px %.2f %%, %zu found only by the tracker\n",
            recall, n_both, n_full, n_both ? 100.0 * (double)n_same / (double)n_both : 0.0, n_extra);
     printf("track speedup vs full-frame apriltag: %.2fx at %.1f%% recall\n", s_full / s_trk, recall);

@@ -24,16 +24,17 @@ static int kt__has(const kt__trk_slot *s, int id)
     return 0;
 }
 
-/* The corners (detector pixels) of tag t at world_from_tag in camera `cam`. */
+/* The corners (detector pixels) of tag t at world_from_tag in camera b; false when the
+ * tag faces away or a corner does not project. */
 static bool kt__project_tag(const kt__trk_cam *b, size_t t, kt_xform world_from_tag, double p[8])
 {
     kt_vec3 corners[4];
     kt_markerset_tag_corners(kt_markerset_tag_size(b->ms, t), corners);
     /* Only a tag whose printed face turns towards the camera can be detected. */
+    kt_vec3 normal = kt_quat_rotate(world_from_tag.q, kt_vec3_make(0, 0, 1));
     kt_vec3 centre_cam = kt_camera_to_camera(b->camera, world_from_tag.t);
-    kt_vec3 normal_cam = kt_camera_to_camera(b->camera, kt_vec3_add(world_from_tag.t, kt_quat_rotate(world_from_tag.q,
-                                                                                                    kt_vec3_make(0, 0, 1))));
-    kt_vec3 n = kt_vec3_sub(normal_cam, centre_cam);
+    kt_vec3 tip_cam = kt_camera_to_camera(b->camera, kt_vec3_add(world_from_tag.t, normal));
+    kt_vec3 n = kt_vec3_sub(tip_cam, centre_cam);
     if (kt_vec3_dot(n, centre_cam) > 0.0)
         return false;
     for (int q = 0; q < 4; ++q) {
@@ -109,8 +110,9 @@ kt_status kt__trk_cross_recall(kt__trk_cross *x, kt__trk_cam *cams, size_t nc, k
                     if (heads[ca]->d[j].id != id)
                         continue;
                     kt_tag_pose_result r;
-                    if (kt_tag_pose_from_detection(cams[ca].camera, &heads[ca]->d[j], kt_markerset_tag_size(ms, t), NULL,
-                                                   &b->o->pose, &r) != KT_OK)
+                    const double size = kt_markerset_tag_size(ms, t);
+                    if (kt_tag_pose_from_detection(cams[ca].camera, &heads[ca]->d[j], size, NULL, &b->o->pose, &r) !=
+                        KT_OK)
                         break;
                     for (size_t k = 0; k < r.count && k < 2; ++k) {
                         double p[8];

@@ -381,7 +381,8 @@ typedef struct cam0_errors {
     size_t visible, n;
 } cam0_errors;
 
-static cam0_errors cam_accuracy(const kt_marker_tracks *t, const kt_marker_tracks *other, size_t cam, const record *both)
+static cam0_errors cam_accuracy(const kt_marker_tracks *t, const kt_marker_tracks *other, size_t cam,
+                                const record *both)
 {
     cam0_errors e = {0};
     double sp = 0.0, so = 0.0;
