@@ -40,6 +40,9 @@ kt_status kt_tracker_options_validate(const kt_tracker_options *o)
                        o->roi_pad_fraction);
     if (!(o->roi_max_area >= 0.0 && o->roi_max_area <= 1.0))
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: roi_max_area %g, expected 0..1", o->roi_max_area);
+    if (!(o->coarse_decimate <= KT_TAG_QUAD_DECIMATE_MAX) || (o->coarse_decimate > 0.0 && o->coarse_decimate < 1.0))
+        return kt_fail(KT_ERR_INVALID_ARG, "tracker: coarse_decimate %g, expected <= 0 (default / off) or 1..%g",
+                       o->coarse_decimate, KT_TAG_QUAD_DECIMATE_MAX);
     if (o->threads < 0 || o->threads > KT_TRACKER_MAX_CAMERAS)
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: threads %d, expected 0..%d", o->threads, KT_TRACKER_MAX_CAMERAS);
     if (o->continuity_frames < 0)
@@ -56,7 +59,7 @@ kt_status kt_tracker_options_validate(const kt_tracker_options *o)
     return KT_OK;
 }
 
-static kt_tracker_options kt__resolve(const kt_tracker_options *in, size_t cameras)
+kt_tracker_options kt__trk_resolve(const kt_tracker_options *in)
 {
     kt_tracker_options o = {0};
     if (in)
@@ -71,8 +74,6 @@ static kt_tracker_options kt__resolve(const kt_tracker_options *in, size_t camer
         o.roi_max_area = KT_TRACKER_ROI_MAX_AREA_DEFAULT;
     if (o.threads == 0)
         o.threads = 2;
-    if ((size_t)o.threads > cameras)
-        o.threads = (int)cameras;
     if (o.continuity_frames == 0)
         o.continuity_frames = KT_TRACKER_CONTINUITY_FRAMES_DEFAULT;
     if (o.view_agreement == 0.0)
@@ -81,6 +82,10 @@ static kt_tracker_options kt__resolve(const kt_tracker_options *in, size_t camer
         o.pose.pixel_sigma = KT_TAG_POSE_PIXEL_SIGMA_DEFAULT;
     if (o.frame_rate == 0.0)
         o.frame_rate = 30.0;
+    if (o.recall_frames == 0)
+        o.recall_frames = KT_TRACKER_RECALL_FRAMES_DEFAULT;
+    if (o.coarse_decimate == 0.0)
+        o.coarse_decimate = KT_TRACKER_COARSE_DECIMATE_DEFAULT;
     o.detector.nthreads = 1;
     return o;
 }
@@ -218,24 +223,14 @@ static kt_status kt__check_input(const kt_track_input *in)
 
 static void kt__free_cams(kt__trk_cam *cams, size_t n)
 {
-    for (size_t c = 0; c < n; ++c) {
-        kt_video_close(cams[c].reader);
-        kt_image_destroy(cams[c].frame);
-        kt_tag_detector_destroy(cams[c].det);
-        kt_video_writer_abort(cams[c].overlay);
-        free(cams[c].seen);
-        free(cams[c].boxes);
-        free(cams[c].acc);
-        for (size_t q = 0; q < KT__TRK_QUEUE; ++q)
-            free(cams[c].slots[q].d);
-    }
+    for (size_t c = 0; c < n; ++c)
+        kt__trk_cam_free(&cams[c]);
     free(cams);
 }
 
 static kt_status kt__open_cams(const kt_track_input *in, const kt_tracker_options *o, kt__trk_cam *cams,
                                double *rate)
 {
-    const size_t nt = in->markerset->tag_count;
     for (size_t c = 0; c < in->camera_count; ++c) {
         kt__trk_cam *cam = &cams[c];
         const kt_track_camera *tc = &in->cameras[c];
@@ -244,6 +239,7 @@ static kt_status kt__open_cams(const kt_track_input *in, const kt_tracker_option
         cam->src = tc;
         cam->ms = in->markerset;
         cam->o = o;
+        cam->camera = &tc->camera;
         kt_status s = kt_video_open(tc->video_path, &cam->reader);
         if (s != KT_OK)
             return s;
@@ -257,20 +253,14 @@ static kt_status kt__open_cams(const kt_track_input *in, const kt_tracker_option
         kt_track_clock_init(&cam->clock, *rate);
         if ((s = kt_image_create(info.width, info.height, &cam->frame)) != KT_OK)
             return s;
-        kt_tag_detector_options dopt = o->detector;
-        dopt.family = in->markerset->family;
-        if ((s = kt_tag_detector_create(&dopt, &cam->det)) != KT_OK)
+        if ((s = kt__trk_cam_init(cam, info.width, info.height)) != KT_OK)
             return s;
-        /* Room for every tag plus a few repeated ids: one detection per id is kept. */
-        cam->capacity = nt + 1;
-        cam->seen = calloc(nt, sizeof *cam->seen);
-        cam->boxes = calloc(nt, sizeof *cam->boxes);
-        cam->acc = calloc(cam->capacity, sizeof *cam->acc);
-        if (!cam->seen || !cam->boxes || !cam->acc)
-            return kt_fail(KT_ERR_OUT_OF_MEMORY, "tracker: camera state");
-        for (size_t q = 0; q < KT__TRK_QUEUE; ++q)
+        for (size_t q = 0; q < KT__TRK_QUEUE; ++q) {
             if (!(cam->slots[q].d = calloc(cam->capacity, sizeof *cam->slots[q].d)))
                 return kt_fail(KT_ERR_OUT_OF_MEMORY, "tracker: detection queue");
+            if ((s = kt_image_create(info.width, info.height, &cam->slots[q].img)) != KT_OK)
+                return s;
+        }
         if (o->overlay_dir) {
             char path[4096];
             snprintf(path, sizeof path, "%s/cam%zu_overlay.avi", o->overlay_dir, c);
@@ -358,8 +348,9 @@ static kt_status kt__finish_report(const kt_track_input *in, const kt__trk_cam *
 /* The merge: capture frame after capture frame, the cameras whose next frame it is. */
 static kt_status kt__merge(kt__trk *trk, const kt_track_input *in, const kt_tracker_options *o, kt_progress *progress,
                            kt__trk_pose_state *ps, kt__rows *rows, kt__trk_view *views, size_t *view_count,
-                           double *seconds_pose)
+                           kt__trk_cross *cross, double *seconds_pose)
 {
+    kt__trk_slot *heads[KT_TRACKER_MAX_CAMERAS];
     const size_t nc = in->camera_count, nt = in->markerset->tag_count;
     for (;;) {
         int64_t f = INT64_MAX;
@@ -374,10 +365,21 @@ static kt_status kt__merge(kt__trk *trk, const kt_track_input *in, const kt_trac
         }
         if (f == INT64_MAX)
             return KT_OK;
-        memset(view_count, 0, nt * sizeof *view_count);
         for (size_t c = 0; c < nc; ++c) {
             kt__trk_slot *h = &trk->cams[c].slots[trk->cams[c].q_head];
-            if (h->kind != KT__SLOT_FRAME || h->capture_frame != f)
+            heads[c] = h->kind == KT__SLOT_FRAME && h->capture_frame == f ? h : NULL;
+        }
+        if (!o->no_recall) {
+            double t0 = kt__now();
+            kt_status s = kt__trk_cross_recall(cross, trk->cams, nc, heads, rows->s, rows->frames, f);
+            cross->seconds += kt__now() - t0;
+            if (s != KT_OK)
+                return s;
+        }
+        memset(view_count, 0, nt * sizeof *view_count);
+        for (size_t c = 0; c < nc; ++c) {
+            kt__trk_slot *h = heads[c];
+            if (!h)
                 continue;
             if (o->on_detections)
                 o->on_detections(o->on_detections_user, c, f, h->d, h->count);
@@ -397,9 +399,18 @@ static kt_status kt__merge(kt__trk *trk, const kt_track_input *in, const kt_trac
         kt__trk_pose_frame(ps, f, views, view_count, &rows->s[(size_t)f * nt]);
         *seconds_pose += kt__now() - t0;
         for (size_t c = 0; c < nc; ++c) {
-            kt__trk_slot *h = &trk->cams[c].slots[trk->cams[c].q_head];
-            if (h->kind == KT__SLOT_FRAME && h->capture_frame == f)
-                kt__pop(trk, c);
+            kt__trk_slot *h = heads[c];
+            if (!h)
+                continue;
+            if (trk->cams[c].overlay) {
+                double t1 = kt__now();
+                kt__trk_draw_detections(h->img, h->d, h->count);
+                s = kt_video_writer_write_gray(trk->cams[c].overlay, h->img);
+                trk->cams[c].rep.seconds_overlay += kt__now() - t1;
+                if (s != KT_OK)
+                    return s;
+            }
+            kt__pop(trk, c);
         }
         if (progress)
             kt_progress_update(progress, (size_t)f + 1);
@@ -420,14 +431,17 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
     if (s != KT_OK)
         return s;
     const size_t nc = in->camera_count, nt = in->markerset->tag_count;
-    kt_tracker_options o = kt__resolve(opts, nc);
+    kt_tracker_options o = kt__trk_resolve(opts);
     if (o.filter.cutoff_hz < 0.0)
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: filter cutoff_hz %g, expected >= 0", o.filter.cutoff_hz);
 
     kt__trk trk;
     memset(&trk, 0, sizeof trk);
     trk.n = nc;
-    trk.threads = o.threads;
+    /* Detection workers: up to one per camera; with threads to spare (>= 2 per camera)
+     * each camera also decodes on a thread of its own. */
+    trk.threads = (size_t)o.threads > nc ? (int)nc : o.threads;
+    const int decoders = (size_t)o.threads >= 2 * nc;
     trk.cams = calloc(nc, sizeof *trk.cams);
     kt__trk_pose_state ps;
     memset(&ps, 0, sizeof ps);
@@ -443,6 +457,8 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
     kt__trk_view *views = calloc(nt * nc, sizeof *views);
     size_t *view_count = calloc(nt, sizeof *view_count);
     kt__rows rows = {0};
+    kt__trk_cross cross;
+    memset(&cross, 0, sizeof cross);
     kt_marker_tracks *tracks = NULL;
     kt_track_outlier_counts *oc = calloc(nt, sizeof *oc);
     size_t *filled = calloc(nt, sizeof *filled);
@@ -459,6 +475,12 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
         ps.prev_frame[t] = INT64_MIN;
     if ((s = kt__open_cams(in, &o, trk.cams, &rate)) != KT_OK)
         goto done;
+    for (size_t c = 0; c < nc && decoders; ++c) {
+        kt__trk_cam *cam = &trk.cams[c];
+        cam->decoder = &cam->decoder_store;
+        if ((s = kt__trk_decoder_start(cam->decoder, cam->reader, cam->width, cam->height)) != KT_OK)
+            goto done;
+    }
     if (progress) {
         kt_video_info info = kt_video_reader_info(trk.cams[0].reader);
         kt_progress_begin(progress, "track", info.frame_count);
@@ -481,7 +503,18 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
             ++started;
         }
     }
-    s = kt__merge(&trk, in, &o, progress, &ps, &rows, views, view_count, &seconds_pose);
+    if (!o.no_recall) {
+        kt_tag_detector_options dopt = o.detector;
+        dopt.family = in->markerset->family;
+        cross.box_capacity = 2 * nt;
+        if (!(cross.boxes = calloc(cross.box_capacity, sizeof *cross.boxes))) {
+            s = kt_fail(KT_ERR_OUT_OF_MEMORY, "tracker: recall regions");
+            goto done;
+        }
+        if ((s = kt_tag_detector_create(&dopt, &cross.det)) != KT_OK)
+            goto done;
+    }
+    s = kt__merge(&trk, in, &o, progress, &ps, &rows, views, view_count, &cross, &seconds_pose);
     if (s != KT_OK)
         goto done;
     if ((s = kt_marker_tracks_create(nt, rows.frames, rate, &tracks)) != KT_OK)
@@ -530,6 +563,12 @@ done:
     }
     if (progress && trk.cams && s == KT_OK)
         kt_progress_end(progress);
+    for (size_t c = 0; c < nc && trk.cams; ++c)
+        if (trk.cams[c].decoder) {
+            kt__trk_decoder_stop(trk.cams[c].decoder);
+            trk.cams[c].rep.seconds_decode = trk.cams[c].decoder->seconds;
+            trk.cams[c].decoder = NULL;
+        }
     if (report && trk.cams) {
         char detail[KT_STATUS_DETAIL_MAX];
         snprintf(detail, sizeof detail, "%s", kt_status_detail());
@@ -539,6 +578,12 @@ done:
             s = rs;
         else
             kt_fail(s, "%s", detail);
+        for (size_t c = 0; c < nc; ++c) {
+            report->cameras[c].recall_regions += cross.regions[c];
+            report->cameras[c].recall_hits += cross.hits[c];
+            report->cameras[c].detections += cross.hits[c];
+        }
+        report->seconds_cross_recall = cross.seconds;
         report->seconds_pose = seconds_pose;
         report->seconds_filter = seconds_filter;
         report->seconds_total = kt__now() - t_start;
@@ -546,6 +591,8 @@ done:
     }
     if (trk.cams)
         kt__free_cams(trk.cams, nc);
+    kt_tag_detector_destroy(cross.det);
+    free(cross.boxes);
     free(ps.prev_q);
     free(ps.prev_frame);
     free(ps.sum_rms);
@@ -568,16 +615,20 @@ void kt_track_report_print(const kt_track_report *r, FILE *f)
 {
     if (!r || !f)
         return;
-    fprintf(f, "tracker: %zu frames at %.3f fps, %d thread(s), %.2f s (pose %.2f s, filter %.3f s), %zu failed fits\n",
-            r->frame_count, r->frame_rate, r->threads, r->seconds_total, r->seconds_pose, r->seconds_filter,
-            r->pose_failures);
+    fprintf(f,
+            "tracker: %zu frames at %.3f fps, %d thread(s), %.2f s (cross-camera recall %.2f s, pose %.2f s, filter "
+            "%.3f s), %zu failed fits\n",
+            r->frame_count, r->frame_rate, r->threads, r->seconds_total, r->seconds_cross_recall, r->seconds_pose,
+            r->seconds_filter, r->pose_failures);
     for (size_t c = 0; c < r->camera_count; ++c) {
         const kt_track_camera_report *k = &r->cameras[c];
         fprintf(f,
                 "  camera %zu: %zu read, %zu dropped, %zu duplicated, %zu outside; %zu detections; %zu full-frame, "
-                "%zu ROI passes, ROI hit rate %.3f; decode %.2f s, detect %.2f s\n",
+                "%zu ROI passes, ROI hit rate %.3f; %zu recall regions, %zu recall hits; %zu detections of ids "
+                "outside the markerset (ignored); decode %.2f s, detect %.2f s\n",
                 c, k->frames_read, k->frames_dropped, k->frames_duplicated, k->frames_outside, k->detections,
-                k->full_frame_passes, k->roi_passes, k->roi_hit_rate, k->seconds_decode, k->seconds_detect);
+                k->full_frame_passes, k->roi_passes, k->roi_hit_rate, k->recall_regions, k->recall_hits,
+                k->foreign_detections, k->seconds_decode, k->seconds_detect);
     }
     for (size_t t = 0; t < r->tag_count; ++t) {
         const kt_track_tag_report *k = &r->tags[t];

@@ -6,9 +6,12 @@
  *      capture frame k + camera.frame_offset);
  *   2. detect the markerset's tags (capture/detect.h), either on the full frame or in
  *      regions of interest around each tracked tag's predicted corners (constant velocity
- *      on the corners), with a full-frame pass every full_frame_interval frames and
- *      whenever a tracked tag is not found in its region.
+ *      on the corners), with a full-frame pass every full_frame_interval frames, and
+ *      recall searches for the tags not tracked (their last place, tags on the same bone,
+ *      a coarse full-frame pass; see the options);
  * Then per capture frame and tag (on the calling thread, in frame order):
+ *   2b. recall across cameras: tags a camera missed are searched where another camera's
+ *      detection of the same frame, or the tag's 3D track, puts them;
  *   3. single-view poses (capture/tag_pose.h: both IPPE solutions, refined, chosen by
  *      continuity with the tag's previous world orientation);
  *   4. tags seen by >= 2 cameras: the joint multi-view pose (kt_triangulate_tag); each
@@ -17,12 +20,14 @@
  *   5. the track filters (capture/track_filter.h): outliers, gaps, optional smoothing.
  *
  * Threads: steps 1-2 of each camera run on a worker thread (camera c on worker
- * c % threads); steps 3-5 on the caller's thread. A camera's detections depend only on its
- * own frames and history, and steps 3-5 see them in capture-frame order, so the result is
+ * c % min(threads, cameras)); with threads >= 2 x cameras each camera also decodes on a
+ * thread of its own; steps 2b-5 on the caller's thread. A camera's own detections depend
+ * only on its frames and history, step 2b only on the frame's detections and the poses
+ * of earlier frames, and steps 2b-5 see them in capture-frame order, so the result is
  * bit-identical for any thread count.
  *
- * Memory: one decoded frame per camera plus a bounded queue of detection lists; nothing
- * grows with the video except the tracks being built.
+ * Memory: a bounded queue of decoded frames with their detection lists per camera;
+ * nothing grows with the video except the tracks being built.
  */
 #ifndef KT_CAPTURE_TRACKER_H
 #define KT_CAPTURE_TRACKER_H
@@ -52,6 +57,8 @@ extern "C" {
 #define KT_TRACKER_ROI_MAX_AREA_DEFAULT 0.5
 #define KT_TRACKER_CONTINUITY_FRAMES_DEFAULT 5
 #define KT_TRACKER_VIEW_AGREEMENT_DEFAULT 0.5 /* rad */
+#define KT_TRACKER_RECALL_FRAMES_DEFAULT 10
+#define KT_TRACKER_COARSE_DECIMATE_DEFAULT 8.0
 
 /* One camera: its video and its calibration. */
 typedef struct kt_track_camera {
@@ -92,7 +99,17 @@ typedef struct kt_tracker_options {
     /* Nonzero: a tracked tag missing from its region does not trigger a full-frame pass on
      * the same frame (faster; newly lost tags come back at the next periodic pass). */
     int no_full_frame_on_loss;
-    /* Worker threads for decoding and detection; 0: min(cameras, 2). */
+    /* Recall searches between full-frame passes (tracker_recall.c): tags lost at most
+     * recall_frames camera frames ago are searched around their last place (0:
+     * KT_TRACKER_RECALL_FRAMES_DEFAULT; negative: not), tags on the bone of a found tag
+     * where that tag's single-view pose puts them, and tags a coarse full-frame pass at
+     * quad decimation coarse_decimate finds (0: KT_TRACKER_COARSE_DECIMATE_DEFAULT;
+     * negative: no coarse pass). no_recall nonzero turns all of them off. */
+    int no_recall;
+    int recall_frames;
+    double coarse_decimate;
+    /* Threads for decoding and detection; 0: 2. Detection workers are min(threads,
+     * cameras); threads >= 2 x cameras adds a decoding thread per camera. */
     int threads;
     /* Pose: pixel sigma, LM iterations and the continuity thresholds of kt_tag_pose_choose. */
     kt_tag_pose_options pose;
@@ -128,6 +145,10 @@ typedef struct kt_track_camera_report {
     size_t roi_predicted;     /* tags predicted into a region */
     size_t roi_hits;          /* ... and found there */
     double roi_hit_rate;      /* roi_hits / roi_predicted (0 when none) */
+    size_t recall_regions;    /* regions searched by the recall searches (this camera's and
+                               * the merge's across cameras) */
+    size_t recall_hits;       /* tags found by them (included in detections) */
+    size_t foreign_detections;/* detections of the family with ids outside the markerset (ignored) */
     double seconds_decode;
     double seconds_detect;
     double seconds_overlay;
@@ -152,6 +173,7 @@ typedef struct kt_track_report {
     size_t tag_count;
     kt_track_tag_report *tags; /* owned [tag_count], markerset order; kt_track_report_free */
     size_t pose_failures;      /* single-view or multi-view fits that failed (view skipped) */
+    double seconds_cross_recall; /* recall across cameras and from the 3D tracks (merging thread) */
     double seconds_pose;       /* steps 3-4 */
     double seconds_filter;
     double seconds_total;
@@ -177,6 +199,26 @@ kt_status kt_tracker_options_validate(const kt_tracker_options *o);
  * KT_ERR_OUT_OF_MEMORY, KT_ERR_DEPENDENCY. *out untouched on failure. */
 kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *o, kt_progress *progress,
                           kt_marker_tracks **out, kt_track_report *report);
+
+/* ---- one camera, frame by frame ----------------------------------------------------------
+ * The detection stage of kt_track_videos (step 2 above) on frames the caller decodes: for
+ * benchmarks and tools that hold frames in memory. Same options and results as the
+ * tracker's per-camera stage. */
+typedef struct kt_tag_tracker kt_tag_tracker;
+
+/* A tracker for frames of `camera`'s size with `ms`'s tags (both borrowed, must outlive
+ * it). o NULL = defaults. Errors: KT_ERR_INVALID_ARG (NULL, invalid camera, markerset or
+ * options), KT_ERR_NOT_FOUND (unknown family), KT_ERR_OUT_OF_MEMORY. */
+kt_status kt_tag_tracker_create(const kt_markerset *ms, const kt_camera *camera, const kt_tracker_options *o,
+                                kt_tag_tracker **out);
+void kt_tag_tracker_destroy(kt_tag_tracker *t);
+/* Detects in the next frame (camera frame slot `slot`, greater than the previous one's):
+ * *out (owned by the tracker, valid until the next call) receives *count markerset tags
+ * sorted by id. KT_ERR_INVALID_ARG for an image of another size or a slot out of order. */
+kt_status kt_tag_tracker_detect(kt_tag_tracker *t, const kt_image *img, int64_t slot, const kt_tag_detection **out,
+                                size_t *count);
+/* The figures so far (decode and overlay fields zero). */
+kt_track_camera_report kt_tag_tracker_report(const kt_tag_tracker *t);
 
 /* ---- placing frames by time ---------------------------------------------------------- */
 
