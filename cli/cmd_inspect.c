@@ -8,6 +8,7 @@
 
 #include "capture/camera.h"
 #include "capture/markerset.h"
+#include "capture/video.h"
 #include "cli/args.h"
 #include "cli/cli.h"
 #include "cli/file_kind.h"
@@ -15,6 +16,9 @@
 #include "datasets/asf_amc.h"
 #include "datasets/bvh.h"
 #include "datasets/c3d.h"
+#include "datasets/gltf_read.h"
+#include "datasets/render.h"
+#include "datasets/tracks_file.h"
 #include "datasets/trc.h"
 #include "core/log.h"
 #include "solver/fk.h"
@@ -29,6 +33,10 @@ static void kt__inspect_help(FILE *out)
             "  .asf / .amc   skeleton; an .amc needs --asf SKELETON.asf\n"
             "  .trc / .c3d   markers, frames, rate, units, missing samples per marker\n"
             "  .json         a camera (camera.json) or a markerset, recognised by its keys\n"
+            "  .yml .xml     an OpenCV calibration file\n"
+            "  .glb / .gltf  a character: skin, joints, rest pose, meshes, animations\n"
+            "  video         size, frame rate, frame count, codec (.avi .mp4 .mkv .mov .webm)\n"
+            "  tracks        a kinetag tracks sidecar (recognised by its first line)\n"
             "\n"
             "options:\n"
             "  --asf FILE     the skeleton for .amc files\n"
@@ -123,6 +131,32 @@ static kt_status kt__inspect_json(const char *path, int verbose)
     const json_t *root = kt_config_root(cfg);
     int is_camera = json_is_object(root) && json_object_get(root, "intrinsics");
     int is_markerset = json_is_object(root) && json_object_get(root, "family") && json_object_get(root, "tag_size");
+    int is_rig = json_is_object(root) && json_is_array(json_object_get(root, "cameras")) &&
+                 json_is_string(json_array_get(json_object_get(root, "cameras"), 0));
+    const char *other = !json_is_object(root)                      ? NULL
+                        : json_object_get(root, "effectors")       ? "effector keys (docs/retarget.md)"
+                        : json_object_get(root, "bones")           ? "a bone map (docs/formats.md, \"Bone maps\")"
+                        : json_object_get(root, "takes")           ? "a batch manifest (docs/batch.md)"
+                        : json_object_get(root, "characters")      ? "a project (docs/formats.md, \"Project\")"
+                                                                   : NULL;
+    if (is_rig) {
+        kt_config_destroy(cfg);
+        kt_camera cams[64];
+        size_t n = 0;
+        if ((st = kt_render_rig_read(path, cams, sizeof cams / sizeof cams[0], &n)) != KT_OK)
+            return st;
+        printf("  rig: %zu camera%s\n", n, n == 1 ? "" : "s");
+        for (size_t i = 0; i < n; ++i)
+            printf("    camera %zu: %dx%d px, fx %.1f, at (%.3f, %.3f, %.3f) m\n", i, cams[i].width, cams[i].height,
+                   cams[i].fx, cams[i].world_from_camera.t.x, cams[i].world_from_camera.t.y,
+                   cams[i].world_from_camera.t.z);
+        return KT_OK;
+    }
+    if (other) {
+        printf("  %s; the command that reads it checks it in full\n", other);
+        kt_config_destroy(cfg);
+        return KT_OK;
+    }
     if (!is_camera && !is_markerset) {
         printf("  JSON, not a file kind kinetag knows (a camera has \"intrinsics\", a markerset \"family\" and "
                "\"tag_size\"); top-level keys:");
@@ -163,11 +197,37 @@ static kt_status kt__inspect_json(const char *path, int verbose)
     return KT_OK;
 }
 
+/* Nonzero when the file starts with the tracks sidecar's magic (datasets/tracks_file.h). */
+static int kt__is_sidecar(const char *path)
+{
+    char head[sizeof KT_TRACKS_MAGIC] = "";
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return 0;
+    size_t n = fread(head, 1, sizeof head - 1, f);
+    fclose(f);
+    head[n] = '\0';
+    return strcmp(head, KT_TRACKS_MAGIC) == 0;
+}
+
 static kt_status kt__inspect_one(const char *path, const char *asf_path, double scale, int verbose)
 {
     kt_file_kind kind = kt_file_kind_of(path);
-    printf("%s: %s\n", path, kt_file_kind_name(kind));
     kt_status st = KT_OK;
+    if (kind == KT_FILE_UNKNOWN && kt__is_sidecar(path)) {
+        printf("%s: kinetag tracks\n", path);
+        kt_marker_tracks *t = NULL;
+        if ((st = kt_tracks_sidecar_read(path, &t)) == KT_OK) {
+            size_t oriented = 0;
+            for (size_t i = 0; i < t->frame_count * t->marker_count; ++i)
+                oriented += (t->samples[i].flags & KT_SAMPLE_HAS_ORIENTATION) != 0;
+            printf("  samples with an orientation: %zu\n", oriented);
+            kt__inspect_tracks(t, verbose);
+        }
+        kt_marker_tracks_destroy(t);
+        return st;
+    }
+    printf("%s: %s\n", path, kt_file_kind_name(kind));
     switch (kind) {
     case KT_FILE_BVH: {
         kt_bvh_options o = {scale, 0, KT_EULER_ZXY};
@@ -223,8 +283,36 @@ static kt_status kt__inspect_one(const char *path, const char *asf_path, double 
     case KT_FILE_JSON:
         st = kt__inspect_json(path, verbose);
         break;
+    case KT_FILE_OPENCV_YAML: {
+        kt_camera cam;
+        if ((st = kt_camera_read(path, &cam)) == KT_OK)
+            printf("  camera: %dx%d px, fx %.2f fy %.2f cx %.2f cy %.2f, %d distortion coefficients\n", cam.width,
+                   cam.height, cam.fx, cam.fy, cam.cx, cam.cy, (int)cam.distortion_count);
+        break;
+    }
+    case KT_FILE_GLTF: {
+        kt_gltf_character *c = NULL;
+        if ((st = kt_gltf_read(path, NULL, &c)) == KT_OK)
+            kt_gltf_character_print(c, stdout);
+        kt_gltf_character_destroy(c);
+        break;
+    }
+    case KT_FILE_VIDEO: {
+        kt_video_reader *r = NULL;
+        if ((st = kt_video_open(path, &r)) == KT_OK) {
+            kt_video_info vi = kt_video_reader_info(r);
+            printf("  %dx%d px, %g frames/s, %zu frames (%.2f s, as the container says), codec %s\n", vi.width,
+                   vi.height, vi.frame_rate, vi.frame_count,
+                   vi.frame_rate > 0.0 ? (double)vi.frame_count / vi.frame_rate : 0.0, vi.fourcc[0] ? vi.fourcc : "?");
+            kt_video_close(r);
+        }
+        break;
+    }
     default:
-        return kt_fail(KT_ERR_UNSUPPORTED, "%s: unknown file type, expected .bvh .asf .amc .trc .c3d or .json", path);
+        return kt_fail(KT_ERR_UNSUPPORTED,
+                       "%s: unknown file type, expected .bvh .asf .amc .trc .c3d .json .yml .xml .glb .gltf, a video "
+                       "or a kinetag tracks file",
+                       path);
     }
     return st;
 }

@@ -26,7 +26,8 @@ kt_file_kind kt_file_kind_of(const char *path)
         {"bvh", KT_FILE_BVH},   {"asf", KT_FILE_ASF},   {"amc", KT_FILE_AMC},   {"trc", KT_FILE_TRC},
         {"c3d", KT_FILE_C3D},   {"json", KT_FILE_JSON}, {"gltf", KT_FILE_GLTF}, {"glb", KT_FILE_GLTF},
         {"avi", KT_FILE_VIDEO}, {"mp4", KT_FILE_VIDEO}, {"mkv", KT_FILE_VIDEO}, {"mov", KT_FILE_VIDEO},
-        {"webm", KT_FILE_VIDEO},
+        {"webm", KT_FILE_VIDEO}, {"yml", KT_FILE_OPENCV_YAML}, {"yaml", KT_FILE_OPENCV_YAML},
+        {"xml", KT_FILE_OPENCV_YAML},
     };
     for (size_t i = 0; i < sizeof table / sizeof table[0]; ++i)
         if (kt__ext_is(e, table[i].ext))
@@ -45,6 +46,7 @@ const char *kt_file_kind_name(kt_file_kind kind)
     case KT_FILE_JSON: return "JSON";
     case KT_FILE_GLTF: return "glTF";
     case KT_FILE_VIDEO: return "video";
+    case KT_FILE_OPENCV_YAML: return "OpenCV FileStorage";
     default: return "unknown";
     }
 }

@@ -11,6 +11,7 @@ typedef enum kt_file_kind {
     KT_FILE_TRC,
     KT_FILE_C3D,
     KT_FILE_JSON,
+    KT_FILE_OPENCV_YAML, /* .yml .yaml .xml: OpenCV FileStorage (cameras) */
     KT_FILE_GLTF, /* .gltf or .glb */
     KT_FILE_VIDEO /* .avi .mp4 .mkv .mov .webm */
 } kt_file_kind;

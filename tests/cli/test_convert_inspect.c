@@ -9,10 +9,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "capture/image.h"
+#include "capture/video.h"
 #include "core/atomic_file.h"
 #include "datasets/asf_amc.h"
 #include "datasets/bvh.h"
 #include "datasets/c3d.h"
+#include "datasets/tracks_file.h"
 #include "datasets/trc.h"
 #include "solver/fk.h"
 #include "tests/kt_test.h"
@@ -172,5 +175,40 @@ KT_TEST(inspect_summarises_each_kind)
     KT_ASSERT(strstr(buf, "usage: kinetag inspect") && strstr(buf, "example"));
 }
 
-KT_TEST_MAIN(c3d_to_trc_keeps_every_sample, asf_amc_to_bvh_keeps_joint_positions, errors_have_exit_codes_and_keep_outputs,
+KT_TEST(inspect_characters_videos_and_tracks)
+{
+    setup_dir();
+    char args[4096], video[600], tracks[600];
+    /* A 12-frame video and a small tracks sidecar, written through the libraries. */
+    snprintf(video, sizeof video, "%s/clip.avi", dir);
+    kt_video_writer_options vo = {64, 48, 25.0, NULL, 0, 0};
+    kt_video_writer *w = NULL;
+    KT_ASSERT_STATUS(kt_video_writer_open(video, &vo, &w), KT_OK);
+    kt_image *img = NULL;
+    KT_ASSERT_STATUS(kt_image_create(64, 48, &img), KT_OK);
+    for (int f = 0; f < 12; ++f) {
+        memset(img->buf, 10 * f, img->stride * 48);
+        KT_ASSERT_STATUS(kt_video_writer_write_gray(w, img), KT_OK);
+    }
+    kt_image_destroy(img);
+    KT_ASSERT_STATUS(kt_video_writer_commit(w), KT_OK);
+    snprintf(tracks, sizeof tracks, "%s/take.tracks", dir);
+    kt_marker_tracks *t = NULL;
+    KT_ASSERT_STATUS(kt_marker_tracks_create(2, 3, 30.0, &t), KT_OK);
+    t->tag_ids[0] = 4;
+    kt_marker_sample *s = kt_marker_tracks_at(t, 1, 0);
+    s->flags = KT_SAMPLE_VALID | KT_SAMPLE_HAS_ORIENTATION;
+    s->orientation = kt_quat_identity();
+    s->confidence = 1.0f;
+    KT_ASSERT_STATUS(kt_tracks_sidecar_write(tracks, t), KT_OK);
+    kt_marker_tracks_destroy(t);
+    snprintf(args, sizeof args, "inspect '%s/gltf/CesiumMan.glb' '%s' '%s'", DATA, video, tracks);
+    KT_ASSERT(run(args) == 0);
+    KT_ASSERT(strstr(buf, "CesiumMan.glb: glTF") && strstr(buf, "19 joints"));
+    KT_ASSERT(strstr(buf, "clip.avi: video") && strstr(buf, "64x48 px, 25 frames/s, 12 frames"));
+    KT_ASSERT(strstr(buf, "take.tracks: kinetag tracks") && strstr(buf, "samples with an orientation: 1"));
+    KT_ASSERT(strstr(buf, "markers: 2; frames: 3 at 30 Hz"));
+}
+
+KT_TEST_MAIN(c3d_to_trc_keeps_every_sample, inspect_characters_videos_and_tracks, asf_amc_to_bvh_keeps_joint_positions, errors_have_exit_codes_and_keep_outputs,
              inspect_summarises_each_kind)
