@@ -68,15 +68,16 @@ kt_status kt_calib_board_parse(const char *spec, kt_calib_board *out)
             return spec_error(spec, "inner corners must be COLSxROWS, 1..1000 each");
         if (b.chessboard.cols < 2 || b.chessboard.rows < 2)
             return spec_error(spec, "a chessboard needs at least 2x2 inner corners");
-        if (!parse_num(&p, &b.chessboard.square_size) || b.chessboard.square_size <= 0.0)
-            return spec_error(spec, "square size must be a number of metres > 0");
+        if (!parse_num(&p, &b.chessboard.square_size) || !(b.chessboard.square_size > 0.0) ||
+            b.chessboard.square_size > 10.0)
+            return spec_error(spec, "square size must be a number of metres in (0, 10]");
     } else if (strncmp(spec, "aprilgrid:", 10) == 0) {
         p = spec + 10;
         b.kind = KT_BOARD_APRILGRID;
         if (!parse_dims(&p, &b.aprilgrid.cols, &b.aprilgrid.rows))
             return spec_error(spec, "tags must be COLSxROWS, 1..1000 each");
-        if (!parse_num(&p, &b.aprilgrid.tag_size) || b.aprilgrid.tag_size <= 0.0)
-            return spec_error(spec, "tag size must be a number of metres > 0");
+        if (!parse_num(&p, &b.aprilgrid.tag_size) || !(b.aprilgrid.tag_size > 0.0) || b.aprilgrid.tag_size > 10.0)
+            return spec_error(spec, "tag size must be a number of metres in (0, 10]");
         if (!parse_num(&p, &b.aprilgrid.spacing) || b.aprilgrid.spacing <= 0.0 ||
             b.aprilgrid.spacing > 1.0)
             return spec_error(spec, "tag spacing must be a fraction of the tag size in (0, 1]");

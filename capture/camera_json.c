@@ -33,10 +33,19 @@ static kt_status read_intrinsics(const kt_config *cfg, const json_t *root, kt_ca
     if (s == KT_OK)
         s = kt_config_check_keys(cfg, in, keys, 4);
     double *dst[4] = {&cam->fx, &cam->fy, &cam->cx, &cam->cy};
-    for (size_t i = 0; s == KT_OK && i < 4; ++i)
-        if ((s = kt_config_get_number(cfg, in, keys[i], dst[i])) == KT_OK && i < 2 && !(*dst[i] > 0.0))
-            s = kt_config_fail_key(cfg, in, keys[i], KT_ERR_PARSE, "focal length must be positive (pixels), got %g",
+    /* 1e7 px bounds both: a focal length of 1e7 px is a field of view of 0.006 deg across
+     * 1000 px, past any lens, so a larger value is a broken file (1e308 would overflow the
+     * projection to infinity), not a camera. */
+    for (size_t i = 0; s == KT_OK && i < 4; ++i) {
+        if ((s = kt_config_get_number(cfg, in, keys[i], dst[i])) != KT_OK)
+            break;
+        if (i < 2 && !(*dst[i] > 0.0 && *dst[i] <= 1e7))
+            s = kt_config_fail_key(cfg, in, keys[i], KT_ERR_PARSE, "focal length %g px, expected (0, 1e7] pixels",
                                    *dst[i]);
+        else if (i >= 2 && !(fabs(*dst[i]) <= 1e7))
+            s = kt_config_fail_key(cfg, in, keys[i], KT_ERR_PARSE, "principal point %g px, expected within 1e7 pixels",
+                                   *dst[i]);
+    }
     return s;
 }
 

@@ -303,7 +303,9 @@ kt_status kt_markerset_write(const kt_markerset *ms, const char *path)
     kt_atomic_file *af = NULL;
     if ((st = kt_atomic_file_open(path, &af)) != KT_OK)
         return st;
-    if ((st = kt_markerset_write_stream(ms, kt_atomic_file_stream(af))) != KT_OK) {
+    if ((st = kt_markerset_write_stream(ms, kt_atomic_file_stream(af))) == KT_ERR_IO)
+        return kt_atomic_file_fail_write(af);
+    if (st != KT_OK) {
         kt_atomic_file_abort(af);
         return kt__prefix_detail(st, path);
     }

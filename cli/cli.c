@@ -1,8 +1,11 @@
 #include "cli/cli.h"
 
+#include <errno.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "core/log.h"
 
@@ -54,4 +57,32 @@ int kt_cli_common_flag(const char *arg)
         return 1;
     }
     return 0;
+}
+
+int kt_cli_check_output(const char *command, const char *path)
+{
+    if (!path)
+        return -1;
+    char dir[4096];
+    const char *slash = strrchr(path, '/');
+    if (!slash)
+        snprintf(dir, sizeof dir, ".");
+    else if (slash == path)
+        snprintf(dir, sizeof dir, "/");
+    else
+        snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+    struct stat sb;
+    const char *why = NULL;
+    if (stat(dir, &sb) != 0)
+        why = errno == ENOTDIR ? "is not a folder (a part of it is a file)" : "does not exist";
+    else if (!S_ISDIR(sb.st_mode))
+        why = "is not a folder";
+    else if (access(dir, W_OK | X_OK) != 0)
+        why = "is not writable";
+    else if (stat(path, &sb) == 0 && S_ISDIR(sb.st_mode))
+        return kt_cli_report_failure(command, kt_fail(KT_ERR_IO, "cannot write '%s': it is a folder, expected a file",
+                                                      path));
+    if (!why)
+        return -1;
+    return kt_cli_report_failure(command, kt_fail(KT_ERR_IO, "cannot write '%s': '%s' %s", path, dir, why));
 }

@@ -31,6 +31,13 @@ int kt_cli_usage_error(const char *command, const char *fmt, ...)
  * Returns 1 when arg was one of them. */
 int kt_cli_common_flag(const char *arg);
 
+/* Checks, before any work, that `path` can be created: its folder exists, is a folder and
+ * is writable (the write itself stays atomic, core/atomic_file.h; this only fails early
+ * instead of after minutes of solving). Returns -1 when it can, else prints
+ * "<command>: I/O error: cannot write '<path>': '<folder>' is not a folder" (or "does not
+ * exist", "is not writable") and returns KT_EXIT_FAILURE. NULL path: -1. */
+int kt_cli_check_output(const char *command, const char *path);
+
 /* The subcommands: each gets argv[0] = its name. */
 int kt_cmd_demo(int argc, char **argv);
 int kt_cmd_convert(int argc, char **argv);

@@ -182,6 +182,8 @@ int kt_cmd_calibrate(int argc, char **argv)
         for (size_t i = 0; rc < 0 && i < n; ++i)
             if (kt__same_file(inputs[i], out) || (report_path && kt__same_file(inputs[i], report_path)))
                 rc = kt_cli_usage_error("calibrate", "%s: an output would overwrite this input", inputs[i]);
+        if (rc < 0 && (rc = kt_cli_check_output("calibrate", out)) < 0)
+            rc = kt_cli_check_output("calibrate", report_path);
     }
     if (rc >= 0) {
         free(inputs);

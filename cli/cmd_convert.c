@@ -139,8 +139,10 @@ int kt_cmd_convert(int argc, char **argv)
     if (in_markers && ok == KT_FILE_BVH)
         return kt_cli_usage_error("convert", "%s -> %s: markers become a motion by solving, not converting "
                                   "(kinetag solve %s --markerset M.json -o %s)", in, out, in, out);
-    if (scale < 0.0 || rate < 0.0)
-        return kt_cli_usage_error("convert", "--scale and --rate must be positive");
+    if (scale < 0.0 || scale > 1e3)
+        return kt_cli_usage_error("convert", "--scale %g: expected metres per file unit in (0, 1000]", scale);
+    if (rate < 0.0 || rate > 1e6)
+        return kt_cli_usage_error("convert", "--rate %g: expected frames per second in (0, 1e6]", rate);
     kt_euler_order order = KT_EULER_ZXY;
     if (order_s) {
         int found = -1;
@@ -156,6 +158,8 @@ int kt_cmd_convert(int argc, char **argv)
         return kt_cli_usage_error("convert", "--units %s: expected m, cm or mm", units_s);
     if (kt__same_file(in, out) || (asf_path && kt__same_file(asf_path, out)))
         return kt_cli_usage_error("convert", "%s: the output would overwrite an input", out);
+    if ((rc = kt_cli_check_output("convert", out)) >= 0)
+        return rc;
 
     kt_status st = KT_OK;
     kt_motion *motion = NULL;

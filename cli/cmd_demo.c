@@ -4,6 +4,7 @@
  * head stays level and every joint is pulled gently toward the rest pose (the
  * lecture's natural-pose term). Each key is approached over a number of frames,
  * warm-started from the previous frame with a temporal prior, as a capture would be. */
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -146,8 +147,8 @@ static kt_status kt__demo_solve(kt__demo_run *r, FILE *csv)
         return st;
 
     if (csv)
-        fprintf(csv, "frame,key,target_x,target_y,target_z,hand_error_m,feet_violation_m,iterations,converged,"
-                     "solve_us\n");
+        /* No timings in the file: the same run gives the same bytes (the console shows them). */
+        fprintf(csv, "frame,key,target_x,target_y,target_z,hand_error_m,feet_violation_m,iterations,converged\n");
     KT_LOG_INFO("kinetag demo: humanoid with %zu joints and %zu DoF; feet planted (hard), right hand reaching "
                 "%zu keys (soft), %d frames each",
                 skel->joint_count, skel->dof_count, KT__KEY_COUNT, KT__DEMO_FRAMES_PER_KEY);
@@ -180,10 +181,9 @@ static kt_status kt__demo_solve(kt__demo_run *r, FILE *csv)
             double err = kt_vec3_norm(
                 kt_vec3_sub(kt_fk_attached(r->world, hand, hand_tip).t, targets[KT__T_HAND].position));
             if (csv)
-                fprintf(csv, "%zu,%zu,%.6f,%.6f,%.6f,%.9g,%.9g,%d,%d,%.3f\n", frame, k,
-                        targets[KT__T_HAND].position.x, targets[KT__T_HAND].position.y,
-                        targets[KT__T_HAND].position.z, err, rep.hard_violation, rep.iterations, rep.converged,
-                        r->frame_us[frame]);
+                fprintf(csv, "%zu,%zu,%.6f,%.6f,%.6f,%.9g,%.9g,%d,%d\n", frame, k, targets[KT__T_HAND].position.x,
+                        targets[KT__T_HAND].position.y, targets[KT__T_HAND].position.z, err, rep.hard_violation,
+                        rep.iterations, rep.converged);
             kt_progress_update(&bar, frame + 1);
             if (f == KT__DEMO_FRAMES_PER_KEY) {
                 int reached = err < 1e-3;
@@ -231,10 +231,16 @@ int kt_cmd_demo(int argc, char **argv)
     char csv_path[4096];
     if (out_dir) {
         if (mkdir(out_dir, 0777) != 0) {
+            const int err = errno;
             struct stat sb;
-            if (stat(out_dir, &sb) != 0 || !S_ISDIR(sb.st_mode))
+            if (stat(out_dir, &sb) == 0 && !S_ISDIR(sb.st_mode))
                 return kt_cli_report_failure(
-                    "demo", kt_fail(KT_ERR_IO, "cannot create output folder '%s'", out_dir));
+                    "demo", kt_fail(KT_ERR_IO, "-o %s: is not a folder (a file of that name exists), expected a "
+                                               "folder to write demo_frames.csv into", out_dir));
+            if (err != EEXIST)
+                return kt_cli_report_failure(
+                    "demo", kt_fail(KT_ERR_IO, "cannot create output folder '%s': %s", out_dir,
+                                    err == ENOTDIR ? "a part of its path is not a folder" : strerror(err)));
         }
         snprintf(csv_path, sizeof csv_path, "%s/demo_frames.csv", out_dir);
         st = kt_atomic_file_open(csv_path, &run.csv);

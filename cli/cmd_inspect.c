@@ -8,6 +8,7 @@
 
 #include "capture/camera.h"
 #include "capture/markerset.h"
+#include "capture/video.h"
 #include "cli/args.h"
 #include "cli/cli.h"
 #include "cli/file_kind.h"
@@ -15,6 +16,7 @@
 #include "datasets/asf_amc.h"
 #include "datasets/bvh.h"
 #include "datasets/c3d.h"
+#include "datasets/gltf_read.h"
 #include "datasets/trc.h"
 #include "core/log.h"
 #include "solver/fk.h"
@@ -29,6 +31,9 @@ static void kt__inspect_help(FILE *out)
             "  .asf / .amc   skeleton; an .amc needs --asf SKELETON.asf\n"
             "  .trc / .c3d   markers, frames, rate, units, missing samples per marker\n"
             "  .json         a camera (camera.json) or a markerset, recognised by its keys\n"
+            "  .glb / .gltf  a character: joints, skins, animations\n"
+            "  video         size, rate, codec; every frame is decoded, so a cut or damaged\n"
+            "                video shows the frame where it breaks\n"
             "\n"
             "options:\n"
             "  --asf FILE     the skeleton for .amc files\n"
@@ -163,6 +168,43 @@ static kt_status kt__inspect_json(const char *path, int verbose)
     return KT_OK;
 }
 
+/* The container's description, then every frame decoded: a cut or damaged video fails at
+ * the frame where it breaks (capture/video.h) instead of looking fine. */
+static kt_status kt__inspect_video(const char *path)
+{
+    kt_video_reader *r = NULL;
+    kt_status st = kt_video_open(path, &r);
+    if (st != KT_OK)
+        return st;
+    const kt_video_info info = kt_video_reader_info(r);
+    printf("  video: %dx%d px, %g fps, codec %s, %zu frames stated\n", info.width, info.height, info.frame_rate,
+           info.fourcc[0] ? info.fourcc : "unknown", info.frame_count);
+    kt_image *img = NULL;
+    if ((st = kt_image_create(info.width, info.height, &img)) != KT_OK) {
+        kt_video_close(r);
+        return st;
+    }
+    size_t frames = 0;
+    double first = 0.0, last = 0.0;
+    for (int end = 0; st == KT_OK;) {
+        double t = 0.0;
+        if ((st = kt_video_read_gray(r, img, &t, &end)) != KT_OK || end)
+            break;
+        if (frames == 0)
+            first = t;
+        last = t;
+        ++frames;
+    }
+    kt_image_destroy(img);
+    kt_video_close(r);
+    if (st != KT_OK)
+        return st;
+    printf("  frames decoded: %zu, timestamps %.3f .. %.3f s\n", frames, first, last);
+    if (info.frame_count && frames != info.frame_count)
+        printf("  note: the container states %zu frames (an estimate in some formats)\n", info.frame_count);
+    return KT_OK;
+}
+
 static kt_status kt__inspect_one(const char *path, const char *asf_path, double scale, int verbose)
 {
     kt_file_kind kind = kt_file_kind_of(path);
@@ -223,8 +265,20 @@ static kt_status kt__inspect_one(const char *path, const char *asf_path, double 
     case KT_FILE_JSON:
         st = kt__inspect_json(path, verbose);
         break;
+    case KT_FILE_GLTF: {
+        kt_gltf_character *c = NULL;
+        if ((st = kt_gltf_read(path, NULL, &c)) == KT_OK)
+            kt_gltf_character_print(c, stdout);
+        kt_gltf_character_destroy(c);
+        break;
+    }
+    case KT_FILE_VIDEO:
+        st = kt__inspect_video(path);
+        break;
     default:
-        return kt_fail(KT_ERR_UNSUPPORTED, "%s: unknown file type, expected .bvh .asf .amc .trc .c3d or .json", path);
+        return kt_fail(KT_ERR_UNSUPPORTED, "%s: unknown file type, expected .bvh .asf .amc .trc .c3d .json .glb "
+                                           ".gltf or a video",
+                       path);
     }
     return st;
 }
@@ -248,14 +302,22 @@ int kt_cmd_inspect(int argc, char **argv)
         free(pos);
         return rc;
     }
-    if (scale < 0.0) {
+    if (scale < 0.0 || scale > 1e3) {
         free(pos);
-        return kt_cli_usage_error("inspect", "--scale must be positive");
+        return kt_cli_usage_error("inspect", "--scale %g: expected metres per file unit in (0, 1000]", scale);
     }
     int verbose = kt_log_get_level() > KT_LOG_INFO;
     int exit_code = KT_EXIT_OK;
     for (size_t i = 0; i < npos; ++i) {
+        if (kt_file_kind_of(pos[i]) == KT_FILE_UNKNOWN) {
+            int e = kt_cli_usage_error("inspect", "%s: unknown file type, expected .bvh .asf .amc .trc .c3d .json "
+                                                  ".glb .gltf or a video (.avi .mp4 .mkv .mov .webm)", pos[i]);
+            if (exit_code == KT_EXIT_OK)
+                exit_code = e;
+            continue;
+        }
         kt_status st = kt__inspect_one(pos[i], asf_path, scale, verbose);
+        fflush(stdout); /* the summary before the error, in a pipe too */
         if (st != KT_OK) {
             int e = kt_cli_report_failure("inspect", st);
             if (exit_code == KT_EXIT_OK || e == KT_EXIT_FAILURE)

@@ -281,10 +281,14 @@ int kt_cmd_solve(int argc, char **argv)
             rc = kt_cli_usage_error("solve", "an output would overwrite an input or another output");
         else if (height != 0.0 && !(height >= 0.5 && height <= 3.0))
             rc = kt_cli_usage_error("solve", "--height %g: expected a person's height in metres (0.5..3)", height);
-        else if (sigma < 0.0 || scale < 0.0)
-            rc = kt_cli_usage_error("solve", "--sigma and --scale must be positive");
+        else if (sigma < 0.0 || sigma > 1.0)
+            rc = kt_cli_usage_error("solve", "--sigma %g: expected a marker noise in metres, in (0, 1]", sigma);
+        else if (scale < 0.0 || scale > 1e3)
+            rc = kt_cli_usage_error("solve", "--scale %g: expected metres per BVH unit in (0, 1000]", scale);
         else if (save_ms && !calib_s)
             rc = kt_cli_usage_error("solve", "--save-markerset needs --calibrate");
+        else if ((rc = kt_cli_check_output("solve", out)) < 0 && (rc = kt_cli_check_output("solve", report_path)) < 0)
+            rc = kt_cli_check_output("solve", save_ms);
     }
     if (rc < 0 && frame_s) {
         if (!strcasecmp(frame_s, "opensim"))

@@ -193,6 +193,9 @@ int kt_cmd_tags(int argc, char **argv)
     if (margin != -1.0 && !(margin >= 0.0))
         return kt_cli_usage_error("tags", "--margin %g: expected metres >= 0", margin);
 
+    if ((rc = kt_cli_check_output("tags", out)) >= 0)
+        return rc;
+
     kt_tag_layout layout;
     kt_status st;
     int *ids = NULL;

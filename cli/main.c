@@ -1,4 +1,5 @@
 /* cli/main.c: the kinetag command: global flags and dispatch to one file per subcommand. */
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -41,6 +42,10 @@ static void kt__print_help(FILE *out)
 
 int main(int argc, char **argv)
 {
+    /* Past a file size limit (ulimit -f) the default action of SIGXFSZ kills the process
+     * mid-write with no message; ignored, write() fails with EFBIG and the atomic writer
+     * reports it, naming the file, and leaves no truncated output. */
+    signal(SIGXFSZ, SIG_IGN);
     if (argc < 2) {
         kt__print_help(stderr);
         return KT_EXIT_USAGE;

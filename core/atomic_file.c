@@ -1,12 +1,16 @@
 #include "core/atomic_file.h"
 
+#include <dirent.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <pthread.h>
 #include <stdatomic.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -15,7 +19,36 @@ struct kt_atomic_file {
     char *path;
     char *tmp_path;
     char *dir; /* folder of path, for the directory fsync */
+    dev_t dev; /* the temporary's identity, while in kt__open_list */
+    ino_t ino;
+    struct kt_atomic_file *next;
 };
+
+/* This process's open temporaries. Record locks belong to the process, so the stale
+ * cleanup would take its own threads' (or its own earlier) temporaries for dead ones:
+ * it skips those listed here. The mutex also orders a cleanup against a new temporary's
+ * registration (kt_atomic_file_open). */
+static pthread_mutex_t kt__open_mutex = PTHREAD_MUTEX_INITIALIZER;
+static struct kt_atomic_file *kt__open_list;
+
+static int kt__is_own(dev_t dev, ino_t ino)
+{
+    for (const struct kt_atomic_file *f = kt__open_list; f; f = f->next)
+        if (f->dev == dev && f->ino == ino)
+            return 1;
+    return 0;
+}
+
+static void kt__unregister(struct kt_atomic_file *f)
+{
+    pthread_mutex_lock(&kt__open_mutex);
+    for (struct kt_atomic_file **p = &kt__open_list; *p; p = &(*p)->next)
+        if (*p == f) {
+            *p = f->next;
+            break;
+        }
+    pthread_mutex_unlock(&kt__open_mutex);
+}
 
 static char *kt__strdup(const char *s)
 {
@@ -62,6 +95,55 @@ static int kt__open_temp(const char *dir, const char *base, char *tmp, size_t ca
     return -1;
 }
 
+/* A write lock on the whole temporary while it is being written. POSIX record locks
+ * (fcntl F_SETLK) end with the process that holds them, whatever way it ends, so an
+ * unlocked temporary is one whose writer died (SIGKILL, power loss) before commit. */
+static int kt__lock_whole(int fd)
+{
+    struct flock l;
+    memset(&l, 0, sizeof l);
+    l.l_type = F_WRLCK;
+    l.l_whence = SEEK_SET;
+    return fcntl(fd, F_SETLK, &l);
+}
+
+/* Removes the temporaries of `base` in `dir` (".<base>.XXXXXX.tmp") that no live process
+ * holds locked: leftovers of a writer killed before commit. Best effort: anything it
+ * cannot open or lock is left alone, and so are this process's own (kt__open_list).
+ * Called with kt__open_mutex held. */
+static void kt__remove_stale_temps(const char *dir, const char *base)
+{
+    DIR *d = opendir(dir[0] ? dir : ".");
+    if (!d)
+        return;
+    const size_t base_len = strlen(base), want = base_len + 12; /* "." base "." 6 ".tmp" */
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        const char *n = e->d_name;
+        if (strlen(n) != want || n[0] != '.' || strncmp(n + 1, base, base_len) != 0 || n[base_len + 1] != '.' ||
+            strcmp(n + base_len + 8, ".tmp") != 0)
+            continue;
+        size_t cap = strlen(dir) + want + 1;
+        char *tmp = malloc(cap);
+        if (!tmp)
+            break;
+        snprintf(tmp, cap, "%s%s", dir, n);
+        struct stat sb;
+        if (lstat(tmp, &sb) != 0 || !S_ISREG(sb.st_mode) || kt__is_own(sb.st_dev, sb.st_ino)) {
+            free(tmp);
+            continue;
+        }
+        int fd = open(tmp, O_WRONLY | O_CLOEXEC | O_NOFOLLOW);
+        if (fd >= 0) {
+            if (kt__lock_whole(fd) == 0)
+                unlink(tmp);
+            close(fd);
+        }
+        free(tmp);
+    }
+    closedir(d);
+}
+
 kt_status kt_atomic_file_open(const char *path, kt_atomic_file **out)
 {
     if (!path || !path[0] || !out)
@@ -91,7 +173,39 @@ kt_status kt_atomic_file_open(const char *path, kt_atomic_file **out)
     memcpy(f->dir, path, dir_len);
     f->dir[dir_len] = '\0';
 
-    int fd = kt__open_temp(f->dir, base, f->tmp_path, tmp_cap);
+    pthread_mutex_lock(&kt__open_mutex);
+    kt__remove_stale_temps(f->dir, base);
+    pthread_mutex_unlock(&kt__open_mutex);
+    int fd = -1;
+    for (int attempt = 0; attempt < 10; ++attempt) {
+        fd = kt__open_temp(f->dir, base, f->tmp_path, tmp_cap);
+        if (fd < 0)
+            break;
+        /* Between our open and our lock another process's cleanup may have taken the
+         * lock (ours then fails) or already unlinked the file (the name then no longer
+         * leads to our file): start again with a new name. A file system without record
+         * locks (ENOLCK, EINVAL) keeps the temporary, it only loses the stale cleanup. */
+        struct stat by_fd, by_name;
+        if (kt__lock_whole(fd) != 0 && (errno == EAGAIN || errno == EACCES)) {
+            close(fd);
+            fd = -1;
+            continue;
+        }
+        pthread_mutex_lock(&kt__open_mutex);
+        int mine = fstat(fd, &by_fd) == 0 && stat(f->tmp_path, &by_name) == 0 && by_fd.st_ino == by_name.st_ino &&
+                   by_fd.st_dev == by_name.st_dev;
+        if (mine) {
+            f->dev = by_fd.st_dev;
+            f->ino = by_fd.st_ino;
+            f->next = kt__open_list;
+            kt__open_list = f;
+        }
+        pthread_mutex_unlock(&kt__open_mutex);
+        if (mine)
+            break;
+        close(fd);
+        fd = -1;
+    }
     if (fd < 0) {
         int e = errno;
         kt_status s = kt_fail(KT_ERR_IO, "%s: cannot create a temporary file in '%s': %s", path,
@@ -105,6 +219,7 @@ kt_status kt_atomic_file_open(const char *path, kt_atomic_file **out)
     f->fp = fdopen(fd, "wb");
     if (!f->fp) {
         int e = errno;
+        kt__unregister(f);
         close(fd);
         unlink(f->tmp_path);
         kt_status s = kt_fail(KT_ERR_IO, "%s: cannot open a stream: %s", path, strerror(e));
@@ -124,6 +239,7 @@ const char *kt_atomic_file_path(const kt_atomic_file *f) { return f ? f->path : 
 
 static void kt__atomic_file_free(kt_atomic_file *f)
 {
+    kt__unregister(f);
     free(f->path);
     free(f->tmp_path);
     free(f->dir);
@@ -142,6 +258,33 @@ void kt_atomic_file_abort(kt_atomic_file *f)
 
 /* Syncs the folder so the rename itself is durable. File systems that cannot sync a
  * directory (EINVAL) give no stronger guarantee, so that is not an error. */
+/* Why an earlier write on the stream failed: stdio keeps only the error flag, so the two
+ * usual causes are checked again here, a file size limit (ulimit -f, EFBIG) and a full
+ * file system (ENOSPC); anything else is EIO. */
+static int kt__write_errno(FILE *fp)
+{
+    struct rlimit rl;
+    off_t at = ftello(fp);
+    if (getrlimit(RLIMIT_FSIZE, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY && at >= 0 &&
+        (rlim_t)at + BUFSIZ >= rl.rlim_cur)
+        return EFBIG;
+    struct statvfs vfs;
+    if (fstatvfs(fileno(fp), &vfs) == 0 && vfs.f_bavail == 0)
+        return ENOSPC;
+    return EIO;
+}
+
+kt_status kt_atomic_file_fail_write(kt_atomic_file *f)
+{
+    if (!f)
+        return kt_fail(KT_ERR_INVALID_ARG, "kt_atomic_file_fail_write: file is NULL");
+    fflush(f->fp);
+    const int e = kt__write_errno(f->fp);
+    kt_status s = kt_fail(KT_ERR_IO, "%s: cannot write the file: %s", f->path, strerror(e));
+    kt_atomic_file_abort(f);
+    return s;
+}
+
 static int kt__sync_dir(const char *dir)
 {
     int fd = open(dir[0] ? dir : ".", O_RDONLY | O_DIRECTORY | O_CLOEXEC);
@@ -168,21 +311,20 @@ kt_status kt_atomic_file_commit(kt_atomic_file *f)
         e = errno;
     } else if (ferror(f->fp)) {
         step = "cannot write";
-        e = EIO;
+        e = kt__write_errno(f->fp);
     } else if (fsync(fileno(f->fp)) != 0) {
         step = "cannot sync";
         e = errno;
     }
-    int close_r = fclose(f->fp);
-    f->fp = NULL;
-    if (!step && close_r != 0) {
-        step = "cannot close";
-        e = errno;
-    }
+    /* Renamed while still open: closing drops the record lock, and an unlocked temporary
+     * may be taken for a dead writer's by another process's cleanup. The data is synced
+     * by now, so a close error after the rename loses nothing. */
     if (!step && rename(f->tmp_path, f->path) != 0) {
         step = "cannot replace";
         e = errno;
     }
+    fclose(f->fp);
+    f->fp = NULL;
     if (step) {
         unlink(f->tmp_path);
         kt_status s = kt_fail(KT_ERR_IO, "%s: %s the file: %s", f->path, step, strerror(e));

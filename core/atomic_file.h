@@ -6,6 +6,10 @@
  * a good one (DESIGN.md, "Errors and bad input"). The rename is atomic because the
  * temporary lives on the same file system; the file and then the folder are fsynced
  * so the new content survives a power loss once commit returns.
+ *
+ * A writer killed before commit (SIGKILL, power loss) leaves its temporary behind. The
+ * writer holds a POSIX record lock (fcntl) on it, which ends with the process, so the
+ * next open of the same target removes every unlocked ".<name>.XXXXXX.tmp" beside it.
  */
 #ifndef KT_CORE_ATOMIC_FILE_H
 #define KT_CORE_ATOMIC_FILE_H
@@ -40,6 +44,11 @@ kt_status kt_atomic_file_commit(kt_atomic_file *f);
 
 /* Closes and removes the temporary; the target is untouched. Frees `f`; NULL is fine. */
 void kt_atomic_file_abort(kt_atomic_file *f);
+
+/* For a writer whose stream reported an error (ferror): aborts as above and returns
+ * KT_ERR_IO "<path>: cannot write the file: <reason>", the reason as commit gives it (a
+ * file size limit, a full file system, else an I/O error). */
+kt_status kt_atomic_file_fail_write(kt_atomic_file *f);
 
 /* Writes `size` bytes of `data` to `path` atomically (open, write, commit). */
 kt_status kt_file_write_atomic(const char *path, const void *data, size_t size);

@@ -2,6 +2,7 @@
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 
 static _Thread_local char kt__detail[KT_STATUS_DETAIL_MAX];
 
@@ -33,10 +34,14 @@ const char *kt_status_name(kt_status s)
 
 kt_status kt_fail(kt_status s, const char *fmt, ...)
 {
+    /* Through a copy: callers often wrap the previous detail ("%s", kt_status_detail()),
+     * and formatting into the buffer being read is undefined (it printed garbage). */
+    char buf[KT_STATUS_DETAIL_MAX];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(kt__detail, sizeof kt__detail, fmt, ap);
+    vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
+    memcpy(kt__detail, buf, sizeof buf);
     return s;
 }
 

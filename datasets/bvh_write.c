@@ -186,10 +186,10 @@ kt_status kt_bvh_write(const char *path, const kt_motion *motion, const kt_bvh_o
     if (st != KT_OK)
         return st;
     st = kt_bvh_write_stream(kt_atomic_file_stream(af), motion, options);
+    if (st == KT_ERR_IO)
+        return kt_atomic_file_fail_write(af);
     if (st != KT_OK) {
         kt_atomic_file_abort(af);
-        if (st == KT_ERR_IO)
-            return kt_fail(KT_ERR_IO, "%s: write error", path);
         return st;
     }
     return kt_atomic_file_commit(af);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstdint>
 #include <cstring>
 #include <new>
 #include <string>
@@ -529,6 +530,42 @@ Mat4 mul(const Mat4 &a, const Mat4 &b)
     return o;
 }
 
+uint32_t le32(const unsigned char *p)
+{
+    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
+}
+
+// The glb container (glTF 2.0 specification, "Binary glTF Layout"): a 12-byte header
+// (magic, version 2, total length) and chunks of (length, type, data), the first JSON.
+// Checked here so a cut or corrupted file names the byte and what was expected, where
+// tinygltf says only "Invalid glTF binary".
+kt_status check_glb(const char *name, const unsigned char *d, size_t size)
+{
+    if (size < 20)
+        return kt_fail(KT_ERR_PARSE, "%s: %zu bytes, expected a 12-byte glb header and a JSON chunk", name, size);
+    const uint32_t version = le32(d + 4), total = le32(d + 8);
+    if (version != 2)
+        return kt_fail(KT_ERR_PARSE, "%s: byte 4: glb version %u, expected 2", name, (unsigned)version);
+    if (total != size)
+        return kt_fail(KT_ERR_PARSE, "%s: byte 8: the glb header states %u bytes, expected the file's %zu (%s)", name,
+                       (unsigned)total, size, total > size ? "cut short?" : "corrupted?");
+    size_t at = 12;
+    for (int chunk = 0; at < size; ++chunk) {
+        if (size - at < 8)
+            return kt_fail(KT_ERR_PARSE, "%s: byte %zu: %zu bytes left, expected an 8-byte chunk header", name, at,
+                           size - at);
+        const uint32_t len = le32(d + at), type = le32(d + at + 4);
+        if (len > size - at - 8)
+            return kt_fail(KT_ERR_PARSE, "%s: byte %zu: chunk %d states %u bytes, expected at most the %zu left in the "
+                           "file (corrupted chunk length?)", name, at, chunk, (unsigned)len, size - at - 8);
+        if (chunk == 0 && type != 0x4E4F534Au) // "JSON"
+            return kt_fail(KT_ERR_PARSE, "%s: byte %zu: the first chunk is not JSON, expected type 'JSON'", name,
+                           at + 4);
+        at += 8 + (size_t)len;
+    }
+    return KT_OK;
+}
+
 kt_status parse(const char *name, const unsigned char *data, size_t size, const std::string &base,
                 tinygltf::Model *model)
 {
@@ -536,6 +573,15 @@ kt_status parse(const char *name, const unsigned char *data, size_t size, const 
     loader.SetImageLoader(keep_image, nullptr);
     std::string err, warn;
     bool ok;
+    if (is_glb(data, size)) {
+        kt_status st = check_glb(name, data, size);
+        if (st != KT_OK)
+            return st;
+    } else {
+        const size_t n = std::strlen(name);
+        if (n > 4 && (std::strcmp(name + n - 4, ".glb") == 0 || std::strcmp(name + n - 4, ".GLB") == 0))
+            return kt_fail(KT_ERR_PARSE, "%s: byte 0: expected the glb magic 'glTF' (a .glb file), found none", name);
+    }
     if (is_glb(data, size))
         ok = loader.LoadBinaryFromMemory(model, &err, &warn, data, (unsigned int)size, base);
     else
@@ -543,9 +589,11 @@ kt_status parse(const char *name, const unsigned char *data, size_t size, const 
     if (!ok) {
         while (!err.empty() && (err.back() == '\n' || err.back() == '\r'))
             err.pop_back();
-        for (char &ch : err)
+        for (char &ch : err) // the parser quotes raw bytes of a binary file: keep the message text
             if (ch == '\n')
                 ch = ';';
+            else if ((unsigned char)ch < 0x20 || (unsigned char)ch >= 0x7f)
+                ch = '?';
         return kt_fail(KT_ERR_PARSE, "%s: tinygltf: %s", name, err.empty() ? "could not parse the file" : err.c_str());
     }
     return KT_OK;

@@ -103,6 +103,17 @@ int kt_text_token_is(const char *tok, size_t len, const char *word)
     return strlen(word) == len && memcmp(tok, word, len) == 0;
 }
 
+/* Length of the valid UTF-8 sequence at p (1..4), or 0 when p starts none (RFC 3629:
+ * leads C2..F4, continuations 80..BF). */
+static size_t kt__utf8_len(const unsigned char *p)
+{
+    size_t n = p[0] >= 0xc2 && p[0] <= 0xdf ? 2 : p[0] >= 0xe0 && p[0] <= 0xef ? 3 : p[0] >= 0xf0 && p[0] <= 0xf4 ? 4 : 0;
+    for (size_t i = 1; i < n; ++i)
+        if (p[i] < 0x80 || p[i] > 0xbf)
+            return 0;
+    return n;
+}
+
 kt_status kt_text_fail(const kt_text_reader *r, kt_status s, const char *fmt, ...)
 {
     char msg[KT_STATUS_DETAIL_MAX];
@@ -110,6 +121,21 @@ kt_status kt_text_fail(const kt_text_reader *r, kt_status s, const char *fmt, ..
     va_start(ap, fmt);
     vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    /* Messages quote the offending token; from a binary file (a PNG named .bvh) that is
+     * control bytes and broken UTF-8, which would garble the terminal: shown as '?'. */
+    for (unsigned char *p = (unsigned char *)msg; *p;) {
+        if (*p < 0x80) {
+            if (*p < 0x20 || *p == 0x7f)
+                *p = '?';
+            ++p;
+            continue;
+        }
+        size_t n = kt__utf8_len(p);
+        if (n == 0)
+            *p++ = '?';
+        else
+            p += n;
+    }
     return kt_fail(s, "%s:%d:%d: %s", r->name, r->line, r->column, msg);
 }
 

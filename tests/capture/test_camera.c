@@ -501,7 +501,7 @@ KT_TEST(json_errors_with_positions)
         {"{" GOOD_SIZE ",\n \"intrinsics\": {\"fx\": 500, \"fy\": 500, \"cx\": 320, \"cy\": 240, \"skew\": 0},\n " GOOD_POSE "}",
          "camera.json:2:61: unknown key 'skew' in 'intrinsics' (expected one of: fx, fy, cx, cy)"},
         {"{" GOOD_SIZE ",\n \"intrinsics\": {\"fx\": -500, \"fy\": 500, \"cx\": 320, \"cy\": 240},\n " GOOD_POSE "}",
-         "camera.json:2:17: key 'intrinsics.fx': focal length must be positive (pixels), got -500"},
+         "camera.json:2:17: key 'intrinsics.fx': focal length -500 px, expected (0, 1e7] pixels"},
         {"{" GOOD_SIZE ",\n \"intrinsics\": {\"fx\": 500, \"fy\": \"500\", \"cx\": 320, \"cy\": 240},\n " GOOD_POSE "}",
          "camera.json:2:28: key 'intrinsics.fy': expected a number, got a string"},
         {"{" GOOD_SIZE ",\n \"intrinsics\": {\"fx\": 500, \"cx\": 320, \"cy\": 240},\n " GOOD_POSE "}",

@@ -62,9 +62,9 @@ KT_TEST(demo_solves_and_writes_its_frames)
     double worst_feet = 0.0;
     KT_ASSERT(fgets(line, sizeof line, f) && strncmp(line, "frame,key,", 10) == 0);
     while (fgets(line, sizeof line, f)) {
-        double v[10];
-        KT_ASSERT(sscanf(line, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5],
-                         &v[6], &v[7], &v[8], &v[9]) == 10);
+        double v[9];
+        KT_ASSERT(sscanf(line, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5],
+                         &v[6], &v[7], &v[8]) == 9);
         KT_ASSERT(v[0] == (double)rows);
         /* 30 frames a key; the paths to and from key 5 (2 m to the side) leave the
          * reach, the end of the path back (frame 209) is inside it again */
