@@ -322,7 +322,11 @@ kt_status run(kt__calib_problem *p)
     so.parameter_tolerance = 1e-10;
     so.logging_type = ceres::SILENT;
     so.minimizer_progress_to_stdout = false;
-    so.num_threads = 2;
+    // One thread: with more, Ceres's Schur eliminator adds the frames' contributions into
+    // the shared blocks of the reduced system in whatever order its threads finish, so the
+    // floating-point sums, and the calibrated actor, changed from run to run in the last
+    // digits (tests/cli/test_determinism.c). Same inputs, same bytes.
+    so.num_threads = 1;
     std::string err;
     if (!so.IsValid(&err))
         return kt_fail(KT_ERR_DEPENDENCY, "actor_calibrate: Ceres rejected the options: %s", err.c_str());
