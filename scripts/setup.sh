@@ -12,6 +12,7 @@ packages=(
   libopencv-dev                        # capture/*_cv.cc: image reading (core, imgcodecs, imgproc)
   libapriltag-dev                      # capture/detect.c: the AprilTag 3 detector
   libtinygltf-dev nlohmann-json3-dev libstb-dev # datasets/gltf_write.cc: glTF export
+  valgrind                             # tests/: the "valgrind" ctest label
 )
 
 missing=()

@@ -39,6 +39,24 @@ foreach(src ${KT_TEST_SOURCES})
                              KT_GLTF_VALIDATOR_DIR="${PROJECT_SOURCE_DIR}/tests/gltf_validator")
 endforeach()
 
+# valgrind (label "valgrind", scripts/run-tests.sh runs it on the optimised build): no leak
+# that is definitely, indirectly or possibly lost, no invalid read or write. The kinetag
+# binary itself cannot run under valgrind 3.19 here: it loads OpenCV's videoio, whose
+# libavcodec pulls libjxl and libhwy, and libhwy's load-time initialiser executes RDTSCP,
+# which this valgrind does not decode on a host whose CPUID hides it (docs/robustness.md).
+# So valgrind runs the executables that link no OpenCV: the fuzz replays of every reader
+# (bad input) and the units under convert, inspect, solve and demo.
+find_program(KT_VALGRIND_EXECUTABLE valgrind)
+set(KT_VALGRIND_ARGS --leak-check=full --errors-for-leak-kinds=definite,indirect,possible --error-exitcode=1 -q)
+if(KT_VALGRIND_EXECUTABLE AND NOT KT_SANITIZE AND NOT KT_FUZZ)
+  # (datasets_bvh, datasets_asf_amc and retarget_actor_solve take 2-4 min each under
+  # valgrind and time themselves; their readers run here through the fuzz replays.)
+  foreach(unit core_atomic_file core_config datasets_trc datasets_c3d solver_ik_humanoid)
+    add_test(NAME valgrind/${unit} COMMAND ${KT_VALGRIND_EXECUTABLE} ${KT_VALGRIND_ARGS} $<TARGET_FILE:test_${unit}>)
+    set_tests_properties(valgrind/${unit} PROPERTIES LABELS "valgrind" TIMEOUT 900)
+  endforeach()
+endif()
+
 # Fuzz harnesses: tests/<module>/fuzz_<unit>.c define LLVMFuzzerTestOneInput. Their header
 # comment names the seeds: "KT_FUZZ_SHARED_SEEDS: files under ../shared/data",
 # "KT_FUZZ_SEED_DIRS: folders under tests/fuzz_seeds", "KT_FUZZ_MAX_LEN: bytes"; crash inputs
@@ -114,6 +132,12 @@ foreach(src ${KT_FUZZ_SOURCES})
     add_test(NAME ${module}/fuzz_${unit}
              COMMAND ${name} -n ${KT_FUZZ_REPLAY_MUTANTS} -l ${max_len} ${seeds})
     set_tests_properties(${module}/fuzz_${unit} PROPERTIES LABELS "unit;${module};fuzz_replay" TIMEOUT 600)
+    if(KT_VALGRIND_EXECUTABLE AND NOT KT_SANITIZE)
+      # The bad-input paths under valgrind: every seed and 20 mutants of each.
+      add_test(NAME valgrind/fuzz_${unit}
+               COMMAND ${KT_VALGRIND_EXECUTABLE} ${KT_VALGRIND_ARGS} $<TARGET_FILE:${name}> -n 20 -l ${max_len} ${seeds})
+      set_tests_properties(valgrind/fuzz_${unit} PROPERTIES LABELS "valgrind" TIMEOUT 900)
+    endif()
   endif()
   kt_project_target(${name})
   target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L KT_SHARED_DATA="${KT_SHARED_DATA}")
