@@ -3,7 +3,8 @@
  * give (2 usage, 3 invalid data, 1 other: cli/cli.h) and two substrings its message must
  * hold (the file's name and what was expected). Each row runs twice: with its outputs
  * absent, after which the output folder must still be empty (no partial file, no
- * temporary left), and with each output holding a sentinel, which must stay byte-identical.
+ * temporary left), and with each output holding a sentinel, which must stay byte-identical
+ * (KT_TEST_QUICK, set by the sanitizer stage: the second run only).
  *
  * The inputs are made here: an empty file, a PNG under other extensions, a BVH, TRC and C3D
  * cut in the middle, a glb whose JSON chunk length runs past the file, an MJPG video cut
@@ -282,7 +283,10 @@ static int kt__run_case(const bad_case *c, const char *dir, char *why, size_t wh
     char args[4096], expect[1024], out_dir[600], path[800], listing[1024];
     kt__expand(c->args, dir, args, sizeof args);
     snprintf(out_dir, sizeof out_dir, "%s/out", dir);
-    for (int pass = 0; pass < 2; ++pass) {
+    /* KT_TEST_QUICK (the sanitizer stage): the second pass only, which checks both that
+     * nothing new appears and that the earlier outputs stay. */
+    const char *quick = getenv("KT_TEST_QUICK");
+    for (int pass = quick && quick[0] && strcmp(quick, "0") ? 1 : 0; pass < 2; ++pass) {
         kt_files_clear(out_dir);
         size_t sentinels = 0;
         for (size_t i = 0; pass == 1 && i < 3 && c->outputs[i]; ++i) {
