@@ -3,7 +3,7 @@
  * (taskset -c 0), which is how a thread count changes inside OpenCV and Ceres (they size
  * their pools from the CPUs the process may use); then every file of the first folder must
  * equal its namesake in the second, byte for byte, and both hold the same names. No
- * command here has a --threads option yet. */
+  * command here has a --threads option yet. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -25,23 +25,24 @@
 typedef struct det_case {
     const char *name;
     const char *args; /* @O: the output folder */
+    int heavy;        /* skipped under KT_TEST_QUICK (the sanitizer stage; the release stage runs all) */
 } det_case;
 
 static const det_case kt__cases[] = {
-    {"convert-bvh-trc", "convert " SHARED "/bvh/01_01.bvh @O/joints.trc"},
-    {"convert-bvh-c3d", "convert " SHARED "/bvh/131_03.bvh @O/joints.c3d"},
-    {"convert-amc-bvh", "convert " SHARED "/bvh/01.asf " SHARED "/bvh/01_01.amc @O/01_01.bvh"},
-    {"convert-c3d-trc", "convert " SHARED "/opensim/walking2.c3d @O/walking2.trc"},
-    {"convert-trc-c3d", "convert " SHARED "/opensim/subject01_walk1.trc @O/walk.c3d"},
-    {"tags-svg", "tags --ids 0-30 --size 0.04 -o @O/sheet.svg"},
-    {"tags-png", "tags --board aprilgrid:4x3:0.03:0.3 --dpi 100 -o @O/board.png"},
-    {"calibrate", "calibrate --board chessboard:9x6:0.025 --report @O/report.csv -o @O/cam.json " CALIB},
+    {"convert-bvh-trc", "convert " SHARED "/bvh/01_01.bvh @O/joints.trc", 1},
+    {"convert-bvh-c3d", "convert " SHARED "/bvh/131_03.bvh @O/joints.c3d", 0},
+    {"convert-amc-bvh", "convert " SHARED "/bvh/01.asf " SHARED "/bvh/01_01.amc @O/01_01.bvh", 1},
+    {"convert-c3d-trc", "convert " SHARED "/opensim/walking2.c3d @O/walking2.trc", 1},
+    {"convert-trc-c3d", "convert " SHARED "/opensim/subject01_walk1.trc @O/walk.c3d", 0},
+    {"tags-svg", "tags --ids 0-30 --size 0.04 -o @O/sheet.svg", 0},
+    {"tags-png", "tags --board aprilgrid:4x3:0.03:0.3 --dpi 100 -o @O/board.png", 0},
+    {"calibrate", "calibrate --board chessboard:9x6:0.025 --report @O/report.csv -o @O/cam.json " CALIB, 1},
     {"solve", "solve " SHARED "/opensim/subject01_walk1.trc --markerset " GAIT
-              " --frame opensim --height 1.8 --report @O/report.csv -o @O/walk.bvh"},
+              " --frame opensim --height 1.8 --report @O/report.csv -o @O/walk.bvh", 0},
     {"solve-calibrated", "solve " SHARED "/opensim/subject01_walk1.trc --markerset " GAIT
                          " --frame opensim --height 1.8 --calibrate 20 --save-markerset @O/m.json --report "
-                         "@O/report.csv -o @O/walk.bvh"},
-    {"demo", "demo -o @O"},
+                         "@O/report.csv -o @O/walk.bvh", 1},
+    {"demo", "demo -o @O", 0},
 };
 #define KT__CASE_COUNT (sizeof kt__cases / sizeof kt__cases[0])
 
@@ -78,8 +79,12 @@ KT_TEST(same_inputs_same_bytes_on_any_cpu_count)
     const char *base = kt_run_scratch("determinism");
     char a[600], b[600], args[8192], la[2048], lb[2048];
     size_t differ = 0, files = 0;
+    const char *quick = getenv("KT_TEST_QUICK");
+    const int light = quick && quick[0] && strcmp(quick, "0");
     for (size_t i = 0; i < KT__CASE_COUNT; ++i) {
         const det_case *c = &kt__cases[i];
+        if (light && c->heavy)
+            continue;
         snprintf(a, sizeof a, "%s/%s-a", base, c->name);
         snprintf(b, sizeof b, "%s/%s-b", base, c->name);
         mkdir(a, 0777);
