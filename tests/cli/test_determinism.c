@@ -3,7 +3,8 @@
  * (taskset -c 0), which is how a thread count changes inside OpenCV and Ceres (they size
  * their pools from the CPUs the process may use); then every file of the first folder must
  * equal its namesake in the second, byte for byte, and both hold the same names. No
-  * command here has a --threads option yet. */
+ * command here has a --threads option yet. KT_TEST_QUICK (the sanitizer stage) skips the
+ * heavy cases; the release stage runs every one. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
