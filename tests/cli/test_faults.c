@@ -11,7 +11,7 @@
  * - Stale temporaries: an unlocked one (its writer died) is removed by the next writer of
  *   the same target, one a live process holds locked is left alone.
  * KT_TEST_QUICK (set by the sanitizer stage of scripts/run-tests.sh) runs 4 kill trials per
- * command instead of 10. */
+ * command instead of 10 and leaves out solve (its calibration takes minutes under ASan). */
 #include <fcntl.h>
 #include <signal.h>
 #include <stdint.h>
@@ -182,6 +182,12 @@ static int kt__check_folder(const char *dir, const char *ref, const fault_comman
     return ok;
 }
 
+static int kt__quick(void)
+{
+    const char *q = getenv("KT_TEST_QUICK");
+    return q && q[0] && strcmp(q, "0") != 0;
+}
+
 static uint64_t kt__rng = 0x2545F4914F6CDD1Dull;
 static double kt__uniform(void)
 {
@@ -199,6 +205,8 @@ KT_TEST(sigkill_leaves_complete_outputs_or_none)
     char store[8192], ref[600], out[600], log[700], why[1400];
     for (size_t ci = 0; ci < KT__COMMAND_COUNT; ++ci) {
         const fault_command *c = &kt__commands[ci];
+        if (kt__quick() && !strcmp(c->name, "solve"))
+            continue;
         snprintf(ref, sizeof ref, "%s/%s-ref", base, c->name);
         snprintf(out, sizeof out, "%s/%s-kill", base, c->name);
         snprintf(log, sizeof log, "%s/%s.log", base, c->name);
@@ -252,6 +260,8 @@ KT_TEST(file_size_limit_is_a_reported_write_failure)
     static const char sentinel[] = "sentinel: an earlier good output\n";
     for (size_t ci = 0; ci < KT__COMMAND_COUNT; ++ci) {
         const fault_command *c = &kt__commands[ci];
+        if (kt__quick() && !strcmp(c->name, "solve"))
+            continue;
         snprintf(out, sizeof out, "%s/%s-full", base, c->name);
         mkdir(out, 0777);
         for (int pass = 0; pass < 2; ++pass) {
