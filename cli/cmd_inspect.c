@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "capture/camera.h"
+#include "capture/image.h"
 #include "capture/markerset.h"
 #include "capture/video.h"
 #include "cli/args.h"
@@ -35,7 +36,8 @@ static void kt__inspect_help(FILE *out)
             "  .json         a camera (camera.json) or a markerset, recognised by its keys\n"
             "  .yml .xml     an OpenCV calibration file\n"
             "  .glb / .gltf  a character: skin, joints, rest pose, meshes, animations\n"
-            "  video         size, frame rate, frame count, codec (.avi .mp4 .mkv .mov .webm)\n"
+            "  video         size, rate, codec; every frame is decoded, so a cut or damaged\n"
+            "                video shows the frame where it breaks (.avi .mp4 .mkv .mov .webm)\n"
             "  tracks        a kinetag tracks sidecar (recognised by its first line)\n"
             "\n"
             "options:\n"
@@ -197,6 +199,43 @@ static kt_status kt__inspect_json(const char *path, int verbose)
     return KT_OK;
 }
 
+/* The container's description, then every frame decoded: a cut or damaged video fails at
+ * the frame where it breaks (capture/video.h) instead of looking fine. */
+static kt_status kt__inspect_video(const char *path)
+{
+    kt_video_reader *r = NULL;
+    kt_status st = kt_video_open(path, &r);
+    if (st != KT_OK)
+        return st;
+    const kt_video_info info = kt_video_reader_info(r);
+    printf("  video: %dx%d px, %g fps, codec %s, %zu frames stated\n", info.width, info.height, info.frame_rate,
+           info.fourcc[0] ? info.fourcc : "unknown", info.frame_count);
+    kt_image *img = NULL;
+    if ((st = kt_image_create(info.width, info.height, &img)) != KT_OK) {
+        kt_video_close(r);
+        return st;
+    }
+    size_t frames = 0;
+    double first = 0.0, last = 0.0;
+    for (int end = 0; st == KT_OK;) {
+        double t = 0.0;
+        if ((st = kt_video_read_gray(r, img, &t, &end)) != KT_OK || end)
+            break;
+        if (frames == 0)
+            first = t;
+        last = t;
+        ++frames;
+    }
+    kt_image_destroy(img);
+    kt_video_close(r);
+    if (st != KT_OK)
+        return st;
+    printf("  frames decoded: %zu, timestamps %.3f .. %.3f s\n", frames, first, last);
+    if (info.frame_count && frames != info.frame_count)
+        printf("  note: the container states %zu frames (an estimate in some formats)\n", info.frame_count);
+    return KT_OK;
+}
+
 /* Nonzero when the file starts with the tracks sidecar's magic (datasets/tracks_file.h). */
 static int kt__is_sidecar(const char *path)
 {
@@ -297,15 +336,9 @@ static kt_status kt__inspect_one(const char *path, const char *asf_path, double 
         kt_gltf_character_destroy(c);
         break;
     }
-    case KT_FILE_VIDEO: {
-        kt_video_reader *r = NULL;
-        if ((st = kt_video_open(path, &r)) == KT_OK) {
-            kt_video_info vi = kt_video_reader_info(r);
-            printf("  %dx%d px, %g frames/s, %zu frames (%.2f s, as the container says), codec %s\n", vi.width,
-                   vi.height, vi.frame_rate, vi.frame_count,
-                   vi.frame_rate > 0.0 ? (double)vi.frame_count / vi.frame_rate : 0.0, vi.fourcc[0] ? vi.fourcc : "?");
-            kt_video_close(r);
-        }
+    case KT_FILE_VIDEO:
+        st = kt__inspect_video(path);
+        break;
         break;
     }
     default:
@@ -336,14 +369,23 @@ int kt_cmd_inspect(int argc, char **argv)
         free(pos);
         return rc;
     }
-    if (scale < 0.0) {
+    if (scale < 0.0 || scale > 1e3) {
         free(pos);
-        return kt_cli_usage_error("inspect", "--scale must be positive");
+        return kt_cli_usage_error("inspect", "--scale %g: expected metres per file unit in (0, 1000]", scale);
     }
     int verbose = kt_log_get_level() > KT_LOG_INFO;
     int exit_code = KT_EXIT_OK;
     for (size_t i = 0; i < npos; ++i) {
+        if (kt_file_kind_of(pos[i]) == KT_FILE_UNKNOWN && !kt__is_sidecar(pos[i])) {
+            int e = kt_cli_usage_error("inspect", "%s: unknown file type, expected .bvh .asf .amc .trc .c3d .json "
+                                                  ".yml .xml .glb .gltf, a video (.avi .mp4 .mkv .mov .webm) or a "
+                                                  "kinetag tracks file", pos[i]);
+            if (exit_code == KT_EXIT_OK)
+                exit_code = e;
+            continue;
+        }
         kt_status st = kt__inspect_one(pos[i], asf_path, scale, verbose);
+        fflush(stdout); /* the summary before the error, in a pipe too */
         if (st != KT_OK) {
             int e = kt_cli_report_failure("inspect", st);
             if (exit_code == KT_EXIT_OK || e == KT_EXIT_FAILURE)

@@ -13,6 +13,7 @@ packages=(
   libapriltag-dev                      # capture/detect.c: the AprilTag 3 detector
   libtinygltf-dev nlohmann-json3-dev libstb-dev # datasets/gltf_write.cc: glTF export
   chromium                             # tests/cli/test_report.c: opens the HTML report headless (SwiftShader WebGL)
+  valgrind                             # tests/: the "valgrind" ctest label
 )
 
 missing=()

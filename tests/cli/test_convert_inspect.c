@@ -205,7 +205,7 @@ KT_TEST(inspect_characters_videos_and_tracks)
     snprintf(args, sizeof args, "inspect '%s/gltf/CesiumMan.glb' '%s' '%s'", DATA, video, tracks);
     KT_ASSERT(run(args) == 0);
     KT_ASSERT(strstr(buf, "CesiumMan.glb: glTF") && strstr(buf, "19 joints"));
-    KT_ASSERT(strstr(buf, "clip.avi: video") && strstr(buf, "64x48 px, 25 frames/s, 12 frames"));
+    KT_ASSERT(strstr(buf, "clip.avi: video") && strstr(buf, "video: 64x48 px, 25 fps") && strstr(buf, "frames decoded: 12"));
     KT_ASSERT(strstr(buf, "take.tracks: kinetag tracks") && strstr(buf, "samples with an orientation: 1"));
     KT_ASSERT(strstr(buf, "markers: 2; frames: 3 at 30 Hz"));
 }
