@@ -81,7 +81,7 @@ static const bad_case kt__cases[] = {
     {"calibrate " BOARD " -o @D/out/cam.json @D/in/empty.jpg", 3, {"empty.jpg", "image"}, {"cam.json"}},
     {"calibrate " BOARD " -o @D/out/cam.json " SHARED "/bvh/01_01.bvh", 3, {"01_01.bvh", "image"}, {"cam.json"}},
     {"calibrate " BOARD " -o @D/out/cam.json @D/in/cut.avi", 3, {"cut.avi", "frame"}, {"cam.json"}},
-    {"calibrate " BOARD " -o @D/out/cam.json @D/in/png.bvh", 3, {"found in 0 of 1 frames", "at least 3"}, {"cam.json"}},
+    {"calibrate " BOARD " -o @D/out/cam.json @D/in/png.bvh", 3, {"not found in any of the 1 frames", "board spec"}, {"cam.json"}},
     {"calibrate --board chessboard:9x6:1e308 -o @D/out/cam.json @D/in/empty.jpg", 2, {"--board", "square size"}, {"cam.json"}},
     {"calibrate " BOARD " -o @D/out/cam.json --report @D/out/cam.json @D/in/empty.jpg", 2,
      {"--report", "overwrite"}, {"cam.json"}},
@@ -112,11 +112,43 @@ static const bad_case kt__cases[] = {
     {"solve @D/in/walk.trc --markerset " GAIT " --report @D/in/file.txt/r.csv -o @D/out/a.bvh", 1,
      {"file.txt/r.csv", "not a folder"}, {"a.bvh"}},
     /* demo */
-    {"demo -o @D/in/file.txt/demo", 1, {"file.txt/demo", "not a folder"}, {NULL}},
+    {"demo -o @D/in/file.txt/demo", 1, {"file.txt/demo", "Not a directory"}, {NULL}},
     {"demo -o @D/in/file.txt", 1, {"file.txt", "not a folder"}, {NULL}},
     {"demo --frames 3", 2, {"--frames", "unknown argument"}, {NULL}},
     {"demo -o", 2, {"-o", "needs"}, {NULL}},
     /* the command itself */
+    /* synth */
+    {"synth @D/in/missing.bvh -o @D/out/s", 1, {"missing.bvh", "No such file"}, {"s"}},
+    {"synth @D/in/cut.bvh -o @D/out/s", 3, {"cut.bvh", "expected"}, {"s"}},
+    {"synth builtin:walk --markerset @D/in/nan_markerset.json -o @D/out/s", 3, {"nan_markerset.json", "invalid token"},
+     {"s"}},
+    {"synth builtin:walk --rig @D/in/empty.json -o @D/out/s", 3, {"empty.json", "expected"}, {"s"}},
+    {"synth builtin:walk --cameras 99 -o @D/out/s", 2, {"--cameras 99", "1..8"}, {"s"}},
+    {"synth builtin:walk -o @D/in/file.txt/s", 1, {"file.txt/s", "Not a directory"}, {NULL}},
+    /* track */
+    {"track --camera @D/in/huge_camera.json @D/in/cut.avi --markerset " GAIT " -o @D/out/t", 3,
+     {"huge_camera.json", "focal length"}, {"t", "t.trc"}},
+    {"track --camera @D/in/nan_camera.json @D/in/cut.avi --markerset " GAIT " -o @D/out/t", 3,
+     {"nan_camera.json", "invalid token"}, {"t", "t.trc"}},
+    {"track --markerset " GAIT " -o @D/out/t", 2, {"--camera", "track"}, {"t", "t.trc"}},
+    /* run */
+    {"run @D/in/missing.json", 1, {"missing.json", "No such file"}, {NULL}},
+    {"run @D/in/empty.json", 3, {"empty.json", "expected"}, {NULL}},
+    {"run @D/in/nan_camera.json", 3, {"nan_camera.json", "invalid token"}, {NULL}},
+    /* batch */
+    {"batch @D/in/missing.json -j 2", 1, {"missing.json", "No such file"}, {NULL}},
+    {"batch @D/in/empty.json -j 2", 3, {"empty.json", "expected"}, {NULL}},
+    {"batch @D/in/empty.json -j 0", 2, {"-j 0", "1..256"}, {NULL}},
+    /* retarget */
+    {"retarget @D/in/missing.bvh --character " SHARED "/gltf/CesiumMan.glb -o @D/out/r.glb", 1,
+     {"missing.bvh", "No such file"}, {"r.glb"}},
+    {"retarget @D/in/cut.bvh --character " SHARED "/gltf/CesiumMan.glb -o @D/out/r.glb", 3, {"cut.bvh", "expected"},
+     {"r.glb"}},
+    {"retarget " SHARED "/bvh/131_01.bvh --character @D/in/bad_chunk.glb -o @D/out/r.glb", 3,
+     {"bad_chunk.glb", "chunk 0 states"}, {"r.glb"}},
+    {"retarget " SHARED "/bvh/131_01.bvh --character @D/in/png.glb -o @D/out/r.glb", 3,
+     {"png.glb", "glb magic"}, {"r.glb"}},
+    {"retarget " SHARED "/bvh/131_01.bvh -o @D/out/r.glb", 2, {"--character", "required"}, {"r.glb"}},
     {"frobnicate @D/in/walk.trc", 2, {"frobnicate", "kinetag --help"}, {NULL}},
 };
 #define KT__CASE_COUNT (sizeof kt__cases / sizeof kt__cases[0])
