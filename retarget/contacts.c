@@ -34,6 +34,16 @@ static kt_status kt__foot_tracks(const kt_motion *m, const kt_bonemap *map, kt_v
     return KT_OK;
 }
 
+/* The given standing clearances, or the rest pose's. */
+static void kt__standing_clearance(const kt_skeleton *skel, const kt_bonemap *map, const double *standing,
+                                   double clearance[KT_HUMANOID_BONE_COUNT])
+{
+    if (standing)
+        memcpy(clearance, standing, KT_HUMANOID_BONE_COUNT * sizeof *clearance);
+    else
+        kt_transfer_clearance(skel, map, NULL, clearance, NULL);
+}
+
 static int kt__cmp_contact(const void *a, const void *b)
 {
     const kt_contact *x = a, *y = b;
@@ -140,18 +150,6 @@ kt_status kt_contacts_detect(const kt_motion *source, const kt_bonemap *map, con
     return KT_OK;
 }
 
-/* The other point of the same foot (foot <-> toes). */
-static int kt__partner(int bone)
-{
-    switch (bone) {
-    case KT_HUMANOID_LEFT_FOOT: return KT_HUMANOID_LEFT_TOES;
-    case KT_HUMANOID_LEFT_TOES: return KT_HUMANOID_LEFT_FOOT;
-    case KT_HUMANOID_RIGHT_FOOT: return KT_HUMANOID_RIGHT_TOES;
-    case KT_HUMANOID_RIGHT_TOES: return KT_HUMANOID_RIGHT_FOOT;
-    default: return -1;
-    }
-}
-
 static int kt__point_index(int bone)
 {
     for (int i = 0; i < KT__FOOT_POINTS; ++i)
@@ -160,8 +158,8 @@ static int kt__point_index(int bone)
     return -1;
 }
 
-kt_status kt_contacts_plant(const kt_motion *target, const kt_bonemap *map, double ground, kt_contact *contacts,
-                            size_t count)
+kt_status kt_contacts_plant(const kt_motion *target, const kt_bonemap *map, double ground, const double *standing,
+                            kt_contact *contacts, size_t count)
 {
     if (!target || !map || (count && !contacts))
         return kt_fail(KT_ERR_INVALID_ARG, "kt_contacts_plant: NULL argument");
@@ -176,7 +174,7 @@ kt_status kt_contacts_plant(const kt_motion *target, const kt_bonemap *map, doub
                            "within the %zu frames", c, contacts[c].bone, contacts[c].start, contacts[c].end,
                            target->frame_count);
     double clearance[KT_HUMANOID_BONE_COUNT];
-    kt_transfer_clearance(target->skel, map, NULL, clearance, NULL);
+    kt__standing_clearance(target->skel, map, standing, clearance);
     /* the foot length between the two points, from the rest pose */
     kt_xform *w = malloc(target->skel->joint_count * sizeof *w);
     double *rest = malloc(target->skel->param_count * sizeof *rest);
@@ -189,7 +187,7 @@ kt_status kt_contacts_plant(const kt_motion *target, const kt_bonemap *map, doub
     kt_fk_run(target->skel, rest, w);
     double length[KT_HUMANOID_BONE_COUNT] = {0};
     for (int i = 0; i < KT__FOOT_POINTS; ++i) {
-        int b = kt__foot_bones[i], p = kt__partner(b);
+        int b = kt__foot_bones[i], p = kt__foot_partner(b);
         if (map->joint[b] >= 0 && map->joint[p] >= 0)
             length[b] = kt_vec3_norm(kt_vec3_sub(w[map->joint[b]].t, w[map->joint[p]].t));
     }
@@ -199,7 +197,7 @@ kt_status kt_contacts_plant(const kt_motion *target, const kt_bonemap *map, doub
         kt_vec3 p = w[map->joint[ct->bone]].t;
         p.y = ground + clearance[ct->bone];
         /* the partner planted at this frame (contacts are sorted by start) */
-        int partner = kt__partner(ct->bone);
+        int partner = kt__foot_partner(ct->bone);
         const kt_contact *other = NULL;
         for (size_t d = 0; d < c; ++d)
             if (contacts[d].bone == partner && contacts[d].start <= ct->start && contacts[d].end >= ct->start)
@@ -222,7 +220,7 @@ kt_status kt_contacts_plant(const kt_motion *target, const kt_bonemap *map, doub
     return KT_OK;
 }
 
-kt_status kt_contacts_measure(const kt_motion *motion, const kt_bonemap *map, double ground,
+kt_status kt_contacts_measure(const kt_motion *motion, const kt_bonemap *map, double ground, const double *standing,
                               const kt_contact *contacts, size_t count, kt_contact_metrics *out)
 {
     if (!motion || !map || !out || (count && !contacts))
@@ -235,7 +233,7 @@ kt_status kt_contacts_measure(const kt_motion *motion, const kt_bonemap *map, do
             contacts[c].start > contacts[c].end)
             return kt_fail(KT_ERR_INVALID_ARG, "kt_contacts_measure: contact %zu is out of the clip", c);
     double clearance[KT_HUMANOID_BONE_COUNT];
-    kt_transfer_clearance(motion->skel, map, NULL, clearance, NULL);
+    kt__standing_clearance(motion->skel, map, standing, clearance);
     kt_vec3 *pos = NULL;
     if ((s = kt__foot_tracks(motion, map, &pos)) != KT_OK)
         return s;

@@ -12,14 +12,20 @@
  *
  * On the target, a contact holds its point at a spot: the horizontal position of the
  * point in the transferred pose at the contact's first frame, at the height
- * ground + the target point's own clearance (its rest height above the target's lowest
- * foot joint), i.e. projected onto the ground plane. When the other point of the same
+ * ground + the target point's own clearance (its height above the target's lowest foot
+ * joint when standing: in the target's reference pose, kt_transfer_report's
+ * target_clearance, or in its rest pose), i.e. projected onto the ground plane. When the other point of the same
  * foot is already planted, the spot keeps the foot's length to that point's spot (the
  * direction from the transferred pose), so the two hard targets on the rigid foot agree.
  *
  * Sliding: per contact interval, the horizontal path length of the point over the
  * interval's frames. Penetration: over every frame and every mapped foot point, how far
  * the point is below its standing height ground + clearance.
+ *
+ * `clearance` below: [KT_HUMANOID_BONE_COUNT] standing heights by canonical bone
+ * (kt_transfer_report.target_clearance), or NULL for the target's rest pose's
+ * (kt_transfer_clearance), which is right only for a rig whose rest pose stands like the
+ * source's reference.
  */
 #ifndef KT_RETARGET_CONTACTS_H
 #define KT_RETARGET_CONTACTS_H
@@ -60,8 +66,8 @@ kt_status kt_contacts_detect(const kt_motion *source, const kt_bonemap *map, con
 
 /* Fills every contact's spot from `target` (the transferred clip, mapped by map), as
  * described above. Contacts must lie within the clip's frames (KT_ERR_INVALID_ARG). */
-kt_status kt_contacts_plant(const kt_motion *target, const kt_bonemap *map, double ground, kt_contact *contacts,
-                            size_t count);
+kt_status kt_contacts_plant(const kt_motion *target, const kt_bonemap *map, double ground, const double *clearance,
+                            kt_contact *contacts, size_t count);
 
 typedef struct kt_contact_metrics {
     double sliding_max;   /* largest per-interval horizontal path, metres */
@@ -72,7 +78,7 @@ typedef struct kt_contact_metrics {
 
 /* Measures sliding over the contacts' intervals and penetration over all frames of
  * `motion` (mapped by map). */
-kt_status kt_contacts_measure(const kt_motion *motion, const kt_bonemap *map, double ground,
+kt_status kt_contacts_measure(const kt_motion *motion, const kt_bonemap *map, double ground, const double *clearance,
                               const kt_contact *contacts, size_t count, kt_contact_metrics *out);
 
 #ifdef __cplusplus

@@ -35,6 +35,17 @@ static const int kt__aim[H_N][4] = {
 
 const int kt__foot_bones[KT__FOOT_POINTS] = {H_LF, H_LT, H_RF, H_RT};
 
+int kt__foot_partner(int bone)
+{
+    switch (bone) {
+    case H_LF: return H_LT;
+    case H_LT: return H_LF;
+    case H_RF: return H_RT;
+    case H_RT: return H_RF;
+    default: return -1;
+    }
+}
+
 int kt__canonical_parent(int bone) { return bone >= 0 && bone < H_N ? kt__parent[bone] : -1; }
 
 kt_status kt__bonemap_check(const kt_skeleton *skel, const kt_bonemap *map, const char *what)

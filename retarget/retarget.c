@@ -36,6 +36,7 @@ typedef struct kt__solve {
     const kt_effector_keys *keys;
     double pose_weight, effector_weight, prior_weight, blend_frames, blend_weight, reach;
     double ground, clearance[KT_HUMANOID_BONE_COUNT];
+    double foot_length[KT_HUMANOID_BONE_COUNT]; /* rest distance of a foot point to its partner */
     int prev_solved;                /* the previous frame was solved */
     int demote_keys;                /* nonzero: held keys go in as stiff soft targets */
     kt_ik_options ik;
@@ -177,24 +178,43 @@ static void kt__solve_frame_once(kt__solve *S, size_t f, const double *prev, dou
         return;
     }
     /* A foot point the solve pushed below the ground is held on it, hard, where it is
-     * (one more solve; a frame rarely needs it). */
+     * (one more solve; a frame rarely needs it). When the other point of the same foot is
+     * held hard, the foot is rigid between them: the lifted point goes where the sphere
+     * of the foot's length about the held point meets the ground plane, toward where it
+     * was, or it would ask for a longer foot and leave the frame unreachable. */
     kt_fk_run(S->skel, params, S->world);
     size_t lifted = 0;
     for (int i = 0; i < KT__FOOT_POINTS && ik_ok; ++i) {
-        int j = S->map->joint[kt__foot_bones[i]];
+        int bone = kt__foot_bones[i], j = S->map->joint[bone];
         if (j < 0)
             continue;
-        double floor_y = S->ground + S->clearance[kt__foot_bones[i]];
+        double floor_y = S->ground + S->clearance[bone];
+        int pj = kt__foot_partner(bone) >= 0 ? S->map->joint[kt__foot_partner(bone)] : -1;
+        const kt_ik_target *other = NULL;
         int held = 0;
-        for (size_t k = 0; k < n; ++k)
-            held |= S->targets[k].hard && S->targets[k].joint == (size_t)j;
-        if (!held && S->world[j].t.y < floor_y - 1e-9) {
-            kt_vec3 p = S->world[j].t;
-            p.y = floor_y;
-            kt__push(S, &n, kt__position((size_t)j, p, 1.0, 1));
-            ++hard;
-            ++lifted;
+        for (size_t k = 0; k < n; ++k) {
+            if (!S->targets[k].hard)
+                continue;
+            held |= S->targets[k].joint == (size_t)j;
+            if (pj >= 0 && S->targets[k].joint == (size_t)pj)
+                other = &S->targets[k];
         }
+        if (held || !(S->world[j].t.y < floor_y - 1e-9))
+            continue;
+        kt_vec3 p = S->world[j].t;
+        p.y = floor_y;
+        if (other) {
+            double L = S->foot_length[bone], dy = floor_y - other->position.y, r = L * L - dy * dy;
+            kt_vec3 h = kt_vec3_make(p.x - other->position.x, 0.0, p.z - other->position.z);
+            if ((other->flags & KT_IK_ORIENTATION) || !(r > 0.0) || !(kt_vec3_norm(h) > 1e-9))
+                continue; /* the held partner fixes this point, or leaves no spot on the ground */
+            h = kt_vec3_scale(kt_vec3_normalize(h), sqrt(r));
+            p.x = other->position.x + h.x;
+            p.z = other->position.z + h.z;
+        }
+        kt__push(S, &n, kt__position((size_t)j, p, 1.0, 1));
+        ++hard;
+        ++lifted;
     }
     if (lifted) {
         int first = rep.iterations;
@@ -293,7 +313,8 @@ kt_status kt_retarget_run(const kt_motion *source, const kt_bonemap *source_map,
     if (o.contacts) {
         if ((s = kt_contacts_detect(source, source_map, o.transfer.source_reference, trep.ground, &o.contact,
                                     &contacts, &contact_count)) != KT_OK ||
-            (s = kt_contacts_plant(plain, target_map, trep.ground, contacts, contact_count)) != KT_OK)
+            (s = kt_contacts_plant(plain, target_map, trep.ground, trep.target_clearance, contacts, contact_count)) !=
+                KT_OK)
             goto done;
     }
     if ((s = kt_motion_create(plain->skel, plain->frame_rate, plain->frame_count, &m)) != KT_OK ||
@@ -327,7 +348,14 @@ kt_status kt_retarget_run(const kt_motion *source, const kt_bonemap *source_map,
         S.natural_weights[d] = jt->type == KT_JOINT_FREE && d < jt->dof_offset + 3 ? KT__ROOT_WEIGHT * pw : pw;
     }
     S.ground = trep.ground;
-    kt_transfer_clearance(m->skel, target_map, NULL, S.clearance, NULL);
+    kt_skeleton_rest_pose(m->skel, kt_motion_pose(m, 0)); /* frame 0 is solved below */
+    kt_fk_run(m->skel, kt_motion_pose_const(m, 0), S.world);
+    for (int i = 0; i < KT__FOOT_POINTS; ++i) {
+        int b = kt__foot_bones[i], p = kt__foot_partner(b);
+        if (target_map->joint[b] >= 0 && target_map->joint[p] >= 0)
+            S.foot_length[b] = kt_vec3_norm(kt_vec3_sub(S.world[target_map->joint[b]].t, S.world[target_map->joint[p]].t));
+    }
+    memcpy(S.clearance, trep.target_clearance, sizeof S.clearance);
     S.ik = o.ik;
 
     size_t unreachable = 0;
@@ -346,8 +374,10 @@ kt_status kt_retarget_run(const kt_motion *source, const kt_bonemap *source_map,
         kt_retarget_report r;
         memset(&r, 0, sizeof r);
         r.transfer = trep;
-        if ((s = kt_contacts_measure(plain, target_map, trep.ground, contacts, contact_count, &r.before)) != KT_OK ||
-            (s = kt_contacts_measure(m, target_map, trep.ground, contacts, contact_count, &r.after)) != KT_OK)
+        if ((s = kt_contacts_measure(plain, target_map, trep.ground, trep.target_clearance, contacts, contact_count,
+                                        &r.before)) != KT_OK ||
+            (s = kt_contacts_measure(m, target_map, trep.ground, trep.target_clearance, contacts, contact_count,
+                                        &r.after)) != KT_OK)
             goto done;
         r.frames = frames;
         r.frame_count = m->frame_count;

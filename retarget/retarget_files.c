@@ -154,7 +154,8 @@ static kt_status kt__one(const kt_retarget_source *src, const kt_gltf_character 
     kt_contact *measured = NULL;
     if (o->no_contacts) { /* detect them anyway, to measure the sliding they would have held */
         if ((s = kt_contacts_detect(m, &sm, NULL, rep.transfer.ground, NULL, &measured, &nc)) == KT_OK &&
-            (s = kt_contacts_measure(c->out, tm, rep.transfer.ground, measured, nc, &after)) == KT_OK)
+            (s = kt_contacts_measure(c->out, tm, rep.transfer.ground, rep.transfer.target_clearance, measured, nc,
+                                     &after)) == KT_OK)
             before = after;
         contacts = measured;
     }

@@ -159,6 +159,7 @@ kt_status kt_transfer_run(const kt_motion *source, const kt_bonemap *source_map,
     T.tw = malloc(target->joint_count * sizeof *T.tw);
     double *ref = opt.source_reference ? NULL : malloc(src->param_count * sizeof *ref);
     kt_xform *src_ref = malloc(src->joint_count * sizeof *src_ref);
+    double *tgt_ref = NULL;
     kt_motion *m = NULL;
     if (!T.bone_of || !T.sw || !T.tw || !src_ref || (!opt.source_reference && !ref)) {
         s = kt_fail(KT_ERR_OUT_OF_MEMORY, "kt_transfer_run: scratch for %zu + %zu joints", src->joint_count,
@@ -180,21 +181,6 @@ kt_status kt_transfer_run(const kt_motion *source, const kt_bonemap *source_map,
         free(rest);
     }
 
-    double c_s[KT_HUMANOID_BONE_COUNT], c_t[KT_HUMANOID_BONE_COUNT], leg_s = 0.0, leg_t = 0.0;
-    kt_transfer_clearance(src, source_map, refp, c_s, &leg_s);
-    kt_transfer_clearance(target, target_map, NULL, c_t, &leg_t);
-    if (!(leg_s > 1e-6) || !(leg_t > 1e-6)) {
-        s = kt_fail(KT_ERR_INVALID_ARG,
-                    "kt_transfer_run: hip height above the lowest foot joint is %g m (source) and %g m (target), "
-                    "expected > 0 (are the feet mapped?)", leg_s, leg_t);
-        goto done;
-    }
-    T.scale = leg_t / leg_s;
-    if (opt.has_ground)
-        T.ground = opt.ground_height;
-    else if ((s = kt_transfer_ground(source, source_map, refp, &T.ground)) != KT_OK)
-        goto done;
-
     kt_quat align[KT_HUMANOID_BONE_COUNT];
     if (opt.align == KT_TRANSFER_ALIGN_BONES)
         kt__align_bones(src_ref, source_map, T.tw, target_map, align);
@@ -215,6 +201,35 @@ kt_status kt_transfer_run(const kt_motion *source, const kt_bonemap *source_map,
         ++mapped;
     }
 
+    /* The target's reference pose: the source's reference transferred (transfer.h). Its
+     * rest pose need not stand like the source's reference (a glTF rig whose node pose has
+     * the feet pointed down), so the leg length and the foot points' clearances are
+     * measured on both rigs in the same stance. */
+    double c_s[KT_HUMANOID_BONE_COUNT], c_t[KT_HUMANOID_BONE_COUNT], leg_s = 0.0, leg_t = 0.0;
+    tgt_ref = malloc(target->param_count * sizeof *tgt_ref);
+    if (!tgt_ref) {
+        s = kt_fail(KT_ERR_OUT_OF_MEMORY, "kt_transfer_run: target reference pose");
+        goto done;
+    }
+    {
+        size_t unused = 0;
+        T.scale = 1.0;
+        kt__transfer_frame(&T, refp, tgt_ref, &unused);
+    }
+    kt_transfer_clearance(src, source_map, refp, c_s, &leg_s);
+    kt_transfer_clearance(target, target_map, tgt_ref, c_t, &leg_t);
+    if (!(leg_s > 1e-6) || !(leg_t > 1e-6)) {
+        s = kt_fail(KT_ERR_INVALID_ARG,
+                    "kt_transfer_run: hip height above the lowest foot joint is %g m (source) and %g m (target), "
+                    "expected > 0 (are the feet mapped?)", leg_s, leg_t);
+        goto done;
+    }
+    T.scale = leg_t / leg_s;
+    if (opt.has_ground)
+        T.ground = opt.ground_height;
+    else if ((s = kt_transfer_ground(source, source_map, refp, &T.ground)) != KT_OK)
+        goto done;
+
     if ((s = kt_motion_create(target, source->frame_rate, source->frame_count, &m)) != KT_OK)
         goto done;
     size_t clamped = 0;
@@ -232,6 +247,7 @@ kt_status kt_transfer_run(const kt_motion *source, const kt_bonemap *source_map,
         report->ground = T.ground;
         report->mapped_bones = mapped;
         report->clamped = clamped;
+        memcpy(report->target_clearance, c_t, sizeof c_t);
     }
     *out = m;
     m = NULL;
@@ -242,5 +258,6 @@ done:
     free(T.tw);
     free(ref);
     free(src_ref);
+    free(tgt_ref);
     return s;
 }

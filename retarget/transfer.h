@@ -27,10 +27,15 @@
  * projected onto the target's joint limits unless ignore_limits.
  *
  * Root translation: the hips' world position is scaled by the leg-length ratio
- * s = (target hip height) / (source hip height), both measured in the rest (source:
- * reference) pose from the hips down to the lowest mapped foot or toe joint, about the
- * ground: p_t = (s p_s.x, g + s (p_s.y - g), s p_s.z), so the ground height g is the same
- * on both (kt_transfer_ground finds it, see below).
+ * s = (target hip height) / (source hip height), both measured in the same stance, the
+ * reference pose (the source's, and on the target the source's reference transferred
+ * onto it, "the target's reference pose"), from the hips down to the lowest mapped foot
+ * or toe joint, about the ground: p_t = (s p_s.x, g + s (p_s.y - g), s p_s.z), so the
+ * ground height g is the same on both (kt_transfer_ground finds it, see below). The
+ * target's rest pose is not used for this: a rig's rest (node) pose may stand otherwise
+ * than its source (the COLLADA-converted Khronos rigs have the feet pointed down 60
+ * degrees, the ankle 65 mm above the toe joint, where the CMU reference has 25 mm), and
+ * a leg measured there would lift the whole body off the ground by the difference.
  */
 #ifndef KT_RETARGET_TRANSFER_H
 #define KT_RETARGET_TRANSFER_H
@@ -85,6 +90,10 @@ typedef struct kt_transfer_report {
     double ground;            /* ground height used, world y */
     size_t mapped_bones;      /* canonical bones mapped on both sides */
     size_t clamped;           /* DoF values clamped to the target's limits, over all frames */
+    double target_clearance[KT_HUMANOID_BONE_COUNT]; /* the target's foot / toe joints' heights
+                                 above the lowest of them in its reference pose, by canonical
+                                 bone (kt_transfer_clearance): their standing heights above
+                                 the ground, for kt_contacts_plant and kt_contacts_measure */
 } kt_transfer_report;
 
 /* The ground height of a clip: the 5th percentile over frames of the lowest value, over

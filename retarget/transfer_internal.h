@@ -19,6 +19,9 @@ kt_status kt__bonemap_check(const kt_skeleton *skel, const kt_bonemap *map, cons
 #define KT__FOOT_POINTS 4
 extern const int kt__foot_bones[KT__FOOT_POINTS];
 
+/* The other point of the same foot (foot <-> toes), or -1 for a bone that is neither. */
+int kt__foot_partner(int bone);
+
 /* A[b] for every canonical bone (transfer.h): the rotation turning the target's rest bone
  * onto the source's reference bone; identity for bones unmapped on either side.
  * src_world / tgt_world are the skeletons' world frames in the reference / rest pose. */

@@ -63,9 +63,9 @@ KT_TEST(detect_walk)
            per[KT_HUMANOID_RIGHT_TOES]);
     KT_ASSERT(per[KT_HUMANOID_LEFT_TOES] >= 3 && per[KT_HUMANOID_RIGHT_TOES] >= 3);
     KT_ASSERT(per[KT_HUMANOID_LEFT_FOOT] >= 3 && per[KT_HUMANOID_RIGHT_FOOT] >= 3);
-    KT_ASSERT_OK(kt_contacts_plant(src, &map, ground, c, n));
+    KT_ASSERT_OK(kt_contacts_plant(src, &map, ground, NULL, c, n));
     kt_contact_metrics m;
-    KT_ASSERT_OK(kt_contacts_measure(src, &map, ground, c, n, &m));
+    KT_ASSERT_OK(kt_contacts_measure(src, &map, ground, NULL, c, n, &m));
     printf("walk on its own skeleton: sliding max %.3f mm, penetration %.3f mm\n", 1e3 * m.sliding_max,
            1e3 * m.penetration);
     KT_ASSERT(m.penetration < 1e-3);
