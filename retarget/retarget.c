@@ -38,6 +38,7 @@ typedef struct kt__solve {
     double ground, clearance[KT_HUMANOID_BONE_COUNT];
     double foot_length[KT_HUMANOID_BONE_COUNT]; /* rest distance of a foot point to its partner */
     int prev_solved;                /* the previous frame was solved */
+    int hold_ground;                /* contacts on: foot points are kept above the ground */
     int demote_keys;                /* nonzero: held keys go in as stiff soft targets */
     kt_ik_options ik;
     kt_ik_workspace *ws;
@@ -75,12 +76,15 @@ static size_t kt__frame_targets(kt__solve *S, size_t f, size_t *hard)
 {
     size_t n = 0;
     *hard = 0;
+    enum { NONE, HELD, BLEND, LIFT } kind[KT__FOOT_POINTS];
+    kt_vec3 want[KT__FOOT_POINTS], shift[KT__FOOT_POINTS];
     for (int i = 0; i < KT__FOOT_POINTS; ++i) {
         int bone = kt__foot_bones[i];
+        kind[i] = NONE;
+        shift[i] = kt_vec3_zero();
         if (S->map->joint[bone] < 0)
             continue;
-        size_t joint = (size_t)S->map->joint[bone];
-        kt_vec3 free_p = S->world[joint].t;
+        kt_vec3 free_p = S->world[S->map->joint[bone]].t;
         double floor_y = S->ground + S->clearance[bone];
         double best = INFINITY;
         const kt_contact *near = NULL;
@@ -95,17 +99,33 @@ static size_t kt__frame_targets(kt__solve *S, size_t f, size_t *hard)
             }
         }
         if (near && best == 0.0) {
-            kt__push(S, &n, kt__position(joint, near->spot, 1.0, 1));
-            ++*hard;
+            kind[i] = HELD;
+            want[i] = near->spot;
         } else if (near && best < S->blend_frames) {
-            kt_vec3 p = kt_vec3_lerp(free_p, near->spot, kt__smooth(1.0 - best / S->blend_frames));
-            p.y = fmax(p.y, floor_y);
-            kt__push(S, &n, kt__position(joint, p, S->blend_weight, 0));
-        } else if (free_p.y < floor_y) {
-            /* a free foot point below the ground is lifted onto it */
-            free_p.y = floor_y;
-            kt__push(S, &n, kt__position(joint, free_p, S->blend_weight, 0));
+            kind[i] = BLEND;
+            want[i] = kt_vec3_lerp(free_p, near->spot, kt__smooth(1.0 - best / S->blend_frames));
+            want[i].y = fmax(want[i].y, floor_y);
+        } else if (S->hold_ground && free_p.y < floor_y) {
+            kind[i] = LIFT; /* a free foot point below the ground is lifted onto it */
+            want[i] = kt_vec3_make(free_p.x, floor_y, free_p.z);
         }
+        if (kind[i] == HELD || kind[i] == BLEND)
+            shift[i] = kt_vec3_make(want[i].x - free_p.x, 0.0, want[i].z - free_p.z);
+    }
+    for (int i = 0; i < KT__FOOT_POINTS; ++i) {
+        if (kind[i] == NONE)
+            continue;
+        int partner = kt__foot_partner(kt__foot_bones[i]);
+        for (int k = 0; kind[i] == LIFT && k < KT__FOOT_POINTS; ++k)
+            if (kt__foot_bones[k] == partner) {
+                /* a lifted point moves along with its foot's held or blending point, or the
+                 * two targets would ask for another foot length (and turn the foot) */
+                want[i].x += shift[k].x;
+                want[i].z += shift[k].z;
+            }
+        int h = kind[i] == HELD;
+        kt__push(S, &n, kt__position((size_t)S->map->joint[kt__foot_bones[i]], want[i], h ? 1.0 : S->blend_weight, h));
+        *hard += (size_t)h;
     }
     double t = (double)f / S->plain->frame_rate, dt = 1.0 / S->plain->frame_rate;
     for (size_t e = 0; e < kt_effector_keys_count(S->keys); ++e) {
@@ -169,7 +189,6 @@ static void kt__solve_frame_once(kt__solve *S, size_t f, const double *prev, dou
     job.ws = S->ws;
     job.params = params;
     job.report = &rep;
-    int ik_ok = 1;
     if (kt_ik_job_run(&job) != KT_OK) {
         /* a job rejected here (e.g. more hard rows than DoFs) keeps the transferred pose */
         memcpy(params, plain, S->skel->param_count * sizeof *params);
@@ -184,7 +203,7 @@ static void kt__solve_frame_once(kt__solve *S, size_t f, const double *prev, dou
      * was, or it would ask for a longer foot and leave the frame unreachable. */
     kt_fk_run(S->skel, params, S->world);
     size_t lifted = 0;
-    for (int i = 0; i < KT__FOOT_POINTS && ik_ok; ++i) {
+    for (int i = 0; i < KT__FOOT_POINTS && S->hold_ground; ++i) {
         int bone = kt__foot_bones[i], j = S->map->joint[bone];
         if (j < 0)
             continue;
@@ -348,6 +367,7 @@ kt_status kt_retarget_run(const kt_motion *source, const kt_bonemap *source_map,
         S.natural_weights[d] = jt->type == KT_JOINT_FREE && d < jt->dof_offset + 3 ? KT__ROOT_WEIGHT * pw : pw;
     }
     S.ground = trep.ground;
+    S.hold_ground = o.contacts;
     kt_skeleton_rest_pose(m->skel, kt_motion_pose(m, 0)); /* frame 0 is solved below */
     kt_fk_run(m->skel, kt_motion_pose_const(m, 0), S.world);
     for (int i = 0; i < KT__FOOT_POINTS; ++i) {
