@@ -6,22 +6,28 @@
  * Checked per character: the Khronos validator reports no error and no warning or hint
  * code that the character's own file does not already carry (the Khronos samples have
  * a few of their own); per clip: the BVH unit detected is the CMU unit; foot sliding during
- * contacts (cm/s) is below SLIDE_BOUND and below the plain transfer's; the mapped limb
- * segments' world directions follow the source within DIR_MEAN_BOUND (mean) and
- * DIR_P95_BOUND (95th percentile).
+ * contacts (cm/s) is below SLIDE_BOUND and below the plain transfer's; no frame leaves a
+ * contact unreachable and no foot point ends below its standing height by PEN_BOUND; the
+ * mapped limb segments' world directions follow the source within DIR_MEAN_BOUND (mean)
+ * and DIR_P95_BOUND (95th percentile), and the mean within DIR_OVER_PLAIN of the same
+ * clip transferred without contacts (run here too; its figures are the "plain" columns).
  *
- * Bounds (measured in this test; the printed table has every figure):
- *   SLIDE_BOUND 1 cm/s: with contacts held as hard targets a planted point moves only by
- *     its blending remainder and through unreachable frames; measured at most 0.21 cm/s
- *     (CesiumMan 01_01), against 5.6 .. 18 cm/s for the plain transfers.
- *   Directions, built-in characters: mean < 6 deg, p95 < 15 deg (measured 1.5 .. 5.2 and
- *     7 .. 12.1): the transfer keeps the directions (the plain transfer's mean is 0.35
- *     deg); the legs bend away to hold planted feet on other leg proportions.
- *   Directions, Khronos rigs: mean < 10 deg, p95 < 55 deg (measured up to 8.6 and 50.8).
- *     These are dominated by frames whose contacts the KKT solve cannot reach (up to 711
- *     of 1201 frames on 01_01), where the legs are pulled far from the source and the
- *     feet sink 35 .. 44 mm below their standing height: a gap of kt_retarget_run on
- *     these rigs, reported, not hidden by the bound. */
+ * Bounds (measured in this test; the printed table has every figure), the same for the
+ * built-in characters and the Khronos rigs (CesiumMan, RiggedFigure: COLLADA-converted,
+ * their rest pose has the feet pointed down, no joint limits):
+ *   SLIDE_BOUND 0.1 cm/s: contacts are hard KKT targets, a planted point moves only by
+ *     its blending remainder; measured 0.00 on every clip, against 4.9 .. 18.3 cm/s for
+ *     the plain transfers.
+ *   PEN_BOUND 1 mm, unreachable frames 0: measured 0 mm and 0 frames on every clip (the
+ *     plain transfers sink by up to 25 mm where the source's own feet dip below its
+ *     ground, a 5th percentile).
+ *   DIR_MEAN_BOUND 3 deg, DIR_P95_BOUND 10 deg, DIR_OVER_PLAIN 2.5 deg: measured means
+ *     0.55 .. 2.33 deg and p95 3.3 .. 8.1 deg, against 0.34 .. 0.50 deg (mean) without
+ *     contacts; the largest share is the feet (foot -> toes), held at their standing
+ *     pitch and the heading of the contact's first frame while the source's feet roll
+ *     and pivot a little. (Before the target's leg and foot heights were measured in
+ *     its reference pose, the Khronos rigs had 181 .. 711 unreachable frames, 36 .. 44 mm
+ *     penetration and direction means up to 8.6 deg, p95 up to 50.8 deg.) */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,11 +39,11 @@
 #include "tests/kt_gltf_validator.h"
 #include "tests/kt_test.h"
 
-#define SLIDE_BOUND 1.0     /* cm/s */
-#define DIR_MEAN_BUILTIN 6.0 /* degrees */
-#define DIR_P95_BUILTIN 15.0
-#define DIR_MEAN_KHRONOS 10.0
-#define DIR_P95_KHRONOS 55.0
+#define SLIDE_BOUND 0.1    /* cm/s */
+#define PEN_BOUND 1.0      /* mm */
+#define DIR_MEAN_BOUND 3.0 /* degrees */
+#define DIR_P95_BOUND 10.0
+#define DIR_OVER_PLAIN 2.5
 #define CUT_SECONDS 10.0
 #define CLIPS 3
 
@@ -92,15 +98,17 @@ static void check_validator(int *kt__failed, const char *source, const char *out
     }
 }
 
-static void print_row(const char *character, const kt_retarget_clip_report *r)
+static void print_row(const char *character, const kt_retarget_clip_report *r, const kt_retarget_clip_report *plain)
 {
-    printf("%-12s %-7s %5zu %5zu %4zu %6.2f %6.2f %7.1f %7.1f %5.1f %5.1f %5.2f %5.1f %5.1f %5zu %6.2f\n", character,
-           r->name, r->frames, r->bones_mapped, r->contacts, r->sliding_speed_before, r->sliding_speed_after,
-           r->sliding_before_mm, r->sliding_after_mm, r->penetration_before_mm, r->penetration_after_mm,
-           r->direction_mean_deg, r->direction_p95_deg, r->direction_max_deg, r->unreachable_frames, r->seconds);
+    printf("%-12s %-7s %5zu %5zu %4zu %6.2f %6.2f %7.1f %7.1f %5.1f %5.1f %5.2f %5.1f %5.1f %5.2f %5.1f %5zu %6.2f\n",
+           character, r->name, r->frames, r->bones_mapped, r->contacts, r->sliding_speed_before,
+           r->sliding_speed_after, r->sliding_before_mm, r->sliding_after_mm, r->penetration_before_mm,
+           r->penetration_after_mm, r->direction_mean_deg, r->direction_p95_deg, r->direction_max_deg,
+           plain ? plain->direction_mean_deg : NAN, plain ? plain->direction_p95_deg : NAN, r->unreachable_frames,
+           r->seconds);
 }
 
-static void one_character(int *kt__failed, const char *name, const char *path, int builtin)
+static void one_character(int *kt__failed, const char *name, const char *path)
 {
     const kt_retarget_source clips[CLIPS] = {
         {KT_SHARED_DATA "/bvh/131_01.bvh", NULL, NULL},
@@ -116,8 +124,16 @@ static void one_character(int *kt__failed, const char *name, const char *path, i
     KT_ASSERT_OK(kt_retarget_files(clips, CLIPS, path, &o, out, r));
     if (*kt__failed)
         return;
+    /* the same clips without contacts: the plain transfer's directions */
+    kt_retarget_clip_report plain[CLIPS];
+    char out_plain[512];
+    snprintf(out_plain, sizeof out_plain, KT_TEST_TMP "/real_%s_plain.glb", name);
+    o.no_contacts = 1;
+    KT_ASSERT_OK(kt_retarget_files(clips, CLIPS, path, &o, out_plain, plain));
+    if (*kt__failed)
+        return;
     for (size_t i = 0; i < CLIPS; ++i)
-        print_row(name, &r[i]);
+        print_row(name, &r[i], &plain[i]);
     check_validator(kt__failed, path, out);
     for (size_t i = 0; i < CLIPS; ++i) {
         KT_ASSERT(r[i].scale_detected && fabs(r[i].bvh_scale - KT_BVH_SCALE_CMU) < 1e-12);
@@ -128,10 +144,16 @@ static void one_character(int *kt__failed, const char *name, const char *path, i
         KT_ASSERT_MSG(r[i].sliding_speed_after < SLIDE_BOUND, "%s %s: sliding %.2f cm/s", name, r[i].name,
                       r[i].sliding_speed_after);
         KT_ASSERT(r[i].sliding_speed_after < r[i].sliding_speed_before);
-        KT_ASSERT(r[i].direction_mean_deg < (builtin ? DIR_MEAN_BUILTIN : DIR_MEAN_KHRONOS));
-        KT_ASSERT(r[i].direction_p95_deg < (builtin ? DIR_P95_BUILTIN : DIR_P95_KHRONOS));
-        if (builtin) /* the built-in characters reach every contact */
-            KT_ASSERT(r[i].unreachable_frames == 0 && r[i].penetration_after_mm < 1.0);
+        KT_ASSERT_MSG(r[i].direction_mean_deg < DIR_MEAN_BOUND && r[i].direction_p95_deg < DIR_P95_BOUND,
+                      "%s %s: directions %.2f / %.2f deg", name, r[i].name, r[i].direction_mean_deg,
+                      r[i].direction_p95_deg);
+        KT_ASSERT_MSG(r[i].direction_mean_deg < plain[i].direction_mean_deg + DIR_OVER_PLAIN,
+                      "%s %s: direction mean %.2f deg, plain %.2f", name, r[i].name, r[i].direction_mean_deg,
+                      plain[i].direction_mean_deg);
+        KT_ASSERT_MSG(r[i].unreachable_frames == 0 && r[i].penetration_after_mm < PEN_BOUND,
+                      "%s %s: %zu unreachable frames, penetration %.2f mm", name, r[i].name,
+                      r[i].unreachable_frames, r[i].penetration_after_mm);
+        KT_ASSERT(plain[i].unreachable_frames == 0 && plain[i].contacts == r[i].contacts);
     }
     KT_ASSERT(!strcmp(r[0].name, "131_01") && !strcmp(r[1].name, "131_03") && !strcmp(r[2].name, "01_01"));
     KT_ASSERT(r[2].frames == (size_t)(CUT_SECONDS * 120.0 + 1.5) || fabs(r[2].frame_rate - 120.0) > 1e-3);
@@ -139,20 +161,20 @@ static void one_character(int *kt__failed, const char *name, const char *path, i
 
 static void header(void)
 {
-    printf("%-12s %-7s %5s %5s %4s %13s %15s %11s %17s %5s %6s\n", "character", "clip", "frame", "bones", "cont",
-           "cm/s bef aft", "slide mm b  a", "pen mm b a", "dir deg mean p95 max", "unrch", "s");
+    printf("%-12s %-7s %5s %5s %4s %13s %15s %11s %17s %11s %5s %6s\n", "character", "clip", "frame", "bones", "cont",
+           "cm/s bef aft", "slide mm b  a", "pen mm b a", "dir deg mean p95 max", "plain m p95", "unrch", "s");
 }
 
 KT_TEST(onto_cesium_man)
 {
     header();
-    one_character(kt__failed, "CesiumMan", KT_SHARED_DATA "/gltf/CesiumMan.glb", 0);
+    one_character(kt__failed, "CesiumMan", KT_SHARED_DATA "/gltf/CesiumMan.glb");
 }
 
 KT_TEST(onto_rigged_figure)
 {
     header();
-    one_character(kt__failed, "RiggedFigure", KT_SHARED_DATA "/gltf/RiggedFigure.glb", 0);
+    one_character(kt__failed, "RiggedFigure", KT_SHARED_DATA "/gltf/RiggedFigure.glb");
 }
 
 KT_TEST(onto_builtin_characters)
@@ -166,13 +188,14 @@ KT_TEST(onto_builtin_characters)
         char path[512];
         snprintf(path, sizeof path, KT_TEST_TMP "/real_src_%s.glb", c->name);
         KT_ASSERT_OK(kt_character_write_glb(c, path));
-        one_character(kt__failed, c->name, path, 1);
+        one_character(kt__failed, c->name, path);
         kt_character_destroy(c);
     }
 }
 
-/* Without contacts the output is the plain transfer: its sliding equals the "before"
- * figure of the constrained run, and the constrained one is lower. */
+/* Without contacts the output is the plain transfer (nothing lifts its feet): its sliding
+ * and penetration equal the "before" figures of the constrained run, and the constrained
+ * run's sliding is lower. */
 KT_TEST(contacts_lower_sliding_than_without)
 {
     const kt_retarget_source walk = {KT_SHARED_DATA "/bvh/131_01.bvh", NULL, NULL};
@@ -185,11 +208,13 @@ KT_TEST(contacts_lower_sliding_than_without)
     KT_ASSERT_OK(kt_retarget_files(&walk, 1, KT_SHARED_DATA "/gltf/CesiumMan.glb", &o,
                                    KT_TEST_TMP "/real_walk_plain.glb", &without));
     header();
-    print_row("Cesium+cont", &with);
-    print_row("Cesium-cont", &without);
+    print_row("Cesium+cont", &with, NULL);
+    print_row("Cesium-cont", &without, NULL);
     KT_ASSERT(with.contacts == without.contacts);
     /* the same contacts measured by two routines (contacts.h's paths and the speed's) */
     KT_ASSERT_NEAR(without.sliding_speed_after, with.sliding_speed_before, 1e-2);
+    KT_ASSERT_NEAR(without.penetration_after_mm, with.penetration_before_mm, 1e-9);
+    KT_ASSERT_NEAR(without.penetration_before_mm, with.penetration_before_mm, 1e-9);
     KT_ASSERT(with.sliding_speed_after < 0.2 * without.sliding_speed_after);
 }
 
