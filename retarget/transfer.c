@@ -212,9 +212,12 @@ kt_status kt_transfer_run(const kt_motion *source, const kt_bonemap *source_map,
         goto done;
     }
     {
+        /* a measuring pose: not clamped, or limits set about another rest would bend it */
         size_t unused = 0;
         T.scale = 1.0;
+        T.clamp = 0;
         kt__transfer_frame(&T, refp, tgt_ref, &unused);
+        T.clamp = !opt.ignore_limits;
     }
     kt_transfer_clearance(src, source_map, refp, c_s, &leg_s);
     kt_transfer_clearance(target, target_map, tgt_ref, c_t, &leg_t);

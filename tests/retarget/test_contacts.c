@@ -159,4 +159,77 @@ KT_TEST(cmu_onto_tall)
     kt_motion_destroy(src);
 }
 
-KT_TEST_MAIN(detect_walk, walk_onto_tall, walk_onto_stocky, cmu_onto_tall)
+/* A copy of skel with both feet's rest rotated toes-down by `angle` radians about the
+ * left-right axis, as the COLLADA-converted Khronos rigs stand in their node pose. */
+static kt_skeleton *pointed_feet_copy(const kt_skeleton *skel, double angle)
+{
+    kt_joint_desc *d = calloc(skel->joint_count, sizeof *d);
+    if (!d)
+        return NULL;
+    for (size_t j = 0; j < skel->joint_count; ++j) {
+        const kt_joint *jt = &skel->joints[j];
+        d[j].name = jt->name;
+        d[j].parent = jt->parent >= 0 ? skel->joints[jt->parent].name : NULL;
+        d[j].type = jt->type;
+        d[j].rest = jt->rest;
+        d[j].axis = jt->axis;
+        d[j].has_limits = jt->has_limits;
+        memcpy(d[j].lower, jt->lower, sizeof d[j].lower);
+        memcpy(d[j].upper, jt->upper, sizeof d[j].upper);
+        if (strcmp(jt->name, "leftFoot") == 0 || strcmp(jt->name, "rightFoot") == 0) {
+            d[j].rest.q = kt_quat_mul(kt_quat_from_axis_angle(kt_vec3_make(1, 0, 0), angle), jt->rest.q);
+            d[j].has_limits = 0; /* the limits were set about the old rest (glTF rigs have none) */
+        }
+    }
+    kt_skeleton_desc desc = {d, skel->joint_count};
+    kt_skeleton *out = NULL;
+    kt_status s = kt_skeleton_create(&desc, &out);
+    free(d);
+    return s == KT_OK ? out : NULL;
+}
+
+/* The walk onto its own skeleton whose rest pose has the feet pointed down 60 degrees:
+ * the rest pose does not stand like the source, so the leg ratio and the feet's
+ * standing heights come from the target's reference pose (the source's rest
+ * transferred), where the rig is the source's own: ratio 1, the source's clearances, and
+ * every contact is reached on the ground. (Measured in the rest pose, the leg ratio
+ * was 1.10 and the planted ankles 145 mm above the toes, out of the legs' reach.) */
+KT_TEST(rest_pose_feet_pointed)
+{
+    kt_skeleton *h = NULL;
+    KT_ASSERT_OK(kt_humanoid_create(&h));
+    kt_motion *src = NULL;
+    KT_ASSERT_OK(kt_sample_motion_create(KT_SAMPLE_WALK, h, 60.0, 4.0, &src));
+    kt_skeleton *t = pointed_feet_copy(h, 60.0 * KT_PI / 180.0);
+    KT_ASSERT(t != NULL);
+    if (!t || !src)
+        return;
+    kt_bonemap sm = rt_map_by_name(h), tm = rt_map_by_name(t);
+    double rest_clear[KT_HUMANOID_BONE_COUNT], src_clear[KT_HUMANOID_BONE_COUNT], rest_leg = 0.0, src_leg = 0.0;
+    kt_transfer_clearance(t, &tm, NULL, rest_clear, &rest_leg);
+    kt_transfer_clearance(h, &sm, NULL, src_clear, &src_leg);
+    kt_retarget_options opt = {0};
+    opt.contacts = 1;
+    kt_motion *out = NULL;
+    kt_retarget_report rep;
+    KT_ASSERT_OK(kt_retarget_run(src, &sm, t, &tm, &opt, &out, &rep));
+    printf("pointed feet: rest leg %.4f m, ankle %.1f mm over the toes (source %.4f m, %.1f mm); leg ratio %.6f\n",
+           rest_leg, 1e3 * rest_clear[KT_HUMANOID_LEFT_FOOT], src_leg, 1e3 * src_clear[KT_HUMANOID_LEFT_FOOT],
+           rep.transfer.scale);
+    print_metrics("walk -> pointed feet", &rep);
+    KT_ASSERT(rest_clear[KT_HUMANOID_LEFT_FOOT] > src_clear[KT_HUMANOID_LEFT_FOOT] + 0.02);
+    KT_ASSERT_NEAR(rep.transfer.scale, 1.0, 1e-9);
+    for (int i = 0; i < KT_HUMANOID_BONE_COUNT; ++i)
+        KT_ASSERT_NEAR(rep.transfer.target_clearance[i], src_clear[i], 1e-9);
+    KT_ASSERT(rep.contact_count >= 12);
+    KT_ASSERT(rep.unreachable_frames == 0);
+    KT_ASSERT(rep.after.sliding_max < 1e-3);
+    KT_ASSERT(rep.after.penetration < 1e-3);
+    kt_retarget_report_free(&rep);
+    kt_motion_destroy(out);
+    kt_skeleton_destroy(t);
+    kt_motion_destroy(src);
+    kt_skeleton_destroy(h);
+}
+
+KT_TEST_MAIN(detect_walk, walk_onto_tall, walk_onto_stocky, cmu_onto_tall, rest_pose_feet_pointed)
