@@ -12,8 +12,12 @@
  * the contact: weight = stiffness * s / (1 - s) against the pose term's stiffness, so the
  * foot eases onto the spot and the switch to the hard target at the contact's first frame
  * moves it only by the small remainder; effector keys blend the same way over their
- * file's blend time. Frames with no hard or blending target keep the transferred pose
- * unchanged (no solve).
+ * file's blend time. With contacts on, a foot point below the ground (its standing height,
+ * kt_transfer_report.target_clearance) is lifted onto it: softly before the solve, hard
+ * after it when the solve pushed it there, each time moved with the foot's other point
+ * when that is held or blending, so the two targets agree with the rigid foot. Frames
+ * with no hard, blending or lifting target keep the transferred pose unchanged (no
+ * solve); without contacts and keys the output is the plain transfer.
  *
  * A hard target the skeleton cannot reach leaves the KKT system inconsistent: the frame
  * is then solved as far as it goes (kt_ik's report: converged = 0), counted in
