@@ -339,8 +339,6 @@ static kt_status kt__inspect_one(const char *path, const char *asf_path, double 
     case KT_FILE_VIDEO:
         st = kt__inspect_video(path);
         break;
-        break;
-    }
     default:
         return kt_fail(KT_ERR_UNSUPPORTED,
                        "%s: unknown file type, expected .bvh .asf .amc .trc .c3d .json .yml .xml .glb .gltf, a video "

@@ -26,8 +26,9 @@ static char dir[512];
 
 static int run(const char *args)
 {
-    char cmd[4096];
-    snprintf(cmd, sizeof cmd, "'%s' %s 2>&1", KT_KINETAG_BIN, args);
+    char cmd[8192];
+    if (snprintf(cmd, sizeof cmd, "'%s' %s 2>&1", KT_KINETAG_BIN, args) >= (int)sizeof cmd)
+        return -1;
     FILE *p = popen(cmd, "r");
     if (!p)
         return -1;
