@@ -114,6 +114,132 @@ static kt_quat leaf_gauge(const kt_markerset *cal, const kt_markerset *truth, co
     return kt_quat_normalize(kt_quat_make(s[0], s[1], s[2], s[3]));
 }
 
+/* How the samples leave a bone's markers free (a gauge): a constant rotation G of the
+ * bone's frame against its markers, taken up by the joint and its child's joint, leaves
+ * every marker position unchanged when the bone's joint is a ball and
+ *   GAUGE_FULL:  nothing below it is observed (head, hands; feet, as the toes carry no
+ *                marker): any G about the joint;
+ *   GAUGE_TWIST: its only child is a ball on the bone's axis (spine, chest): G about the
+ *                axis to the child (the child's joint turns by G^-1 and its own markers
+ *                stay).
+ * A hinge below (elbow, knee) turns its axis with G, so the elbow and knee flexion of
+ * the window observe the upper arm's and thigh's twist. Only the priors (offset,
+ * natural pose, limits) pick G, so a marker's error along G's orbit is not observable. */
+enum { GAUGE_NONE, GAUGE_TWIST, GAUGE_FULL };
+
+static int bone_gauge(const kt_skeleton *s, size_t j, kt_vec3 *axis)
+{
+    const kt_joint *jt = &s->joints[j];
+    size_t nchild = 0, child = 0;
+    for (size_t c = j + 1; c < s->joint_count; ++c)
+        if (s->joints[c].parent == (int)j)
+            nchild++, child = c;
+    *axis = nchild ? kt_vec3_normalize(s->joints[child].rest.t) : kt_vec3_normalize(jt->rest.t);
+    if (jt->type != KT_JOINT_BALL)
+        return GAUGE_NONE;
+    if (is_leaf_bone(jt->name))
+        return GAUGE_FULL;
+    if (nchild == 1 && s->joints[child].type == KT_JOINT_BALL)
+        return GAUGE_TWIST;
+    return GAUGE_NONE;
+}
+
+/* The rotation G (about the bone's joint; about `axis` for a twist) that best maps the
+ * true offsets t[i] onto the calibrated c[i] in least squares: for a twist the angle in
+ * closed form, for a full rotation Gauss-Newton on G <- exp(d) G from the identity,
+ * damped (a single marker leaves the rotation about its own direction free). */
+static kt_quat best_gauge(int gauge, kt_vec3 axis, const kt_vec3 *t, const kt_vec3 *c, size_t n)
+{
+    if (gauge == GAUGE_TWIST) {
+        double sn = 0.0, cs = 0.0;
+        for (size_t i = 0; i < n; ++i) {
+            kt_vec3 a = kt_vec3_sub(t[i], kt_vec3_scale(axis, kt_vec3_dot(axis, t[i])));
+            kt_vec3 b = kt_vec3_sub(c[i], kt_vec3_scale(axis, kt_vec3_dot(axis, c[i])));
+            sn += kt_vec3_dot(axis, kt_vec3_cross(a, b));
+            cs += kt_vec3_dot(a, b);
+        }
+        return kt_quat_from_axis_angle(axis, atan2(sn, cs));
+    }
+    kt_quat g = kt_quat_identity();
+    if (gauge != GAUGE_FULL)
+        return g;
+    for (int it = 0; it < 50; ++it) {
+        /* r = c - G t, d(exp(d) G t)/dd = -[G t]x: normal equations (sum A^T A + l I) d = sum A^T r. */
+        double h[9] = {1e-9, 0, 0, 0, 1e-9, 0, 0, 0, 1e-9}, bv[3] = {0, 0, 0};
+        for (size_t i = 0; i < n; ++i) {
+            kt_vec3 p = kt_quat_rotate(g, t[i]), r = kt_vec3_sub(c[i], p);
+            /* A = -[p]x; A^T A = |p|^2 I - p p^T; A^T r = p x r. */
+            const double pv[3] = {p.x, p.y, p.z};
+            const double pp = kt_vec3_dot(p, p);
+            for (int a = 0; a < 3; ++a)
+                for (int b = 0; b < 3; ++b)
+                    h[a * 3 + b] += (a == b ? pp : 0.0) - pv[a] * pv[b];
+            kt_vec3 pr = kt_vec3_cross(p, r);
+            bv[0] += pr.x, bv[1] += pr.y, bv[2] += pr.z;
+        }
+        for (int a = 0; a < 3; ++a)
+            h[a * 4] *= 1.0 + 1e-6;
+        /* 3x3 solve by Cramer's rule. */
+        const double det = h[0] * (h[4] * h[8] - h[5] * h[7]) - h[1] * (h[3] * h[8] - h[5] * h[6]) +
+                           h[2] * (h[3] * h[7] - h[4] * h[6]);
+        if (fabs(det) < 1e-30)
+            break;
+        double d[3];
+        for (int k = 0; k < 3; ++k) {
+            double m[9];
+            memcpy(m, h, sizeof m);
+            for (int r = 0; r < 3; ++r)
+                m[r * 3 + k] = bv[r];
+            d[k] = (m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
+                    m[2] * (m[3] * m[7] - m[4] * m[6])) / det;
+        }
+        g = kt_quat_normalize(kt_quat_mul(kt_quat_from_rotvec(kt_vec3_make(d[0], d[1], d[2])), g));
+        if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < 1e-24)
+            break;
+    }
+    return g;
+}
+
+/* Per marker (position-only): the calibrated offset's error in its bone's frame, split
+ * into along the bone axis (trades with the segment's length), radial (towards / away
+ * from the axis) and around it (the bone's twist); then the error with each bone's gauge
+ * rotation removed (best_gauge). Returns the max error over all markers and, in
+ * *observable, the max with the gauges removed. */
+static double marker_errors(const kt_skeleton *tmpl, const kt_markerset *cal, const kt_markerset *truth,
+                            const kt_markerset *nominal, const char *label, double *observable)
+{
+    double worst = 0.0, worst_obs = 0.0;
+    printf("%s: per marker: bone (gauge), error mm [along, radial, around] -> gauge removed mm (nominal mm)\n", label);
+    for (size_t j = 0; j < tmpl->joint_count; ++j) {
+        kt_vec3 axis;
+        const int gauge = bone_gauge(tmpl, j, &axis);
+        kt_vec3 t[16], c[16];
+        size_t idx[16], n = 0;
+        for (size_t i = 0; i < cal->marker_count && n < 16; ++i)
+            if (strcmp(cal->markers[i].bone, tmpl->joints[j].name) == 0)
+                t[n] = truth->markers[i].offset, c[n] = cal->markers[i].offset, idx[n++] = i;
+        if (!n)
+            continue;
+        const kt_quat g = best_gauge(gauge, axis, t, c, n);
+        for (size_t k = 0; k < n; ++k) {
+            kt_vec3 e = kt_vec3_sub(c[k], t[k]);
+            kt_vec3 rad = kt_vec3_sub(t[k], kt_vec3_scale(axis, kt_vec3_dot(axis, t[k])));
+            rad = kt_vec3_norm(rad) > 1e-9 ? kt_vec3_normalize(rad) : kt_vec3_make(0, 0, 0);
+            kt_vec3 around = kt_vec3_cross(axis, rad);
+            const double eg = kt_vec3_norm(kt_vec3_sub(c[k], kt_quat_rotate(g, t[k])));
+            const double e0 = kt_vec3_norm(kt_vec3_sub(nominal->markers[idx[k]].offset, t[k]));
+            printf("  %-5s %-14s %-5s %5.1f [%6.1f %6.1f %6.1f] -> %5.1f (%4.1f)\n", cal->markers[idx[k]].name,
+                   tmpl->joints[j].name, gauge == GAUGE_FULL ? "full" : gauge == GAUGE_TWIST ? "twist" : "-",
+                   1e3 * kt_vec3_norm(e), 1e3 * kt_vec3_dot(e, axis), 1e3 * kt_vec3_dot(e, rad),
+                   1e3 * kt_vec3_dot(e, around), 1e3 * eg, 1e3 * e0);
+            worst = fmax(worst, kt_vec3_norm(e));
+            worst_obs = fmax(worst_obs, eg);
+        }
+    }
+    *observable = worst_obs;
+    return worst;
+}
+
 static void run_case(int *kt__failed, const char *label, double noise, int position_only, int symmetric)
 {
     /* The sample walk solves each leg for its planned foot path and refuses proportions
@@ -217,6 +343,9 @@ static void run_case(int *kt__failed, const char *label, double noise, int posit
             ang_before = fmax(ang_before, kt_quat_angle_between(nominal->tags[i].pose.q, truth->tags[i].pose.q));
         }
     }
+    double off_obs = 0.0;
+    if (position_only)
+        marker_errors(tmpl, cal, true_set, given, label, &off_obs);
     printf("%s: %zu frames, %zu samples; RMS %.2f -> %.2f mm (max %.1f -> %.1f mm), orientation RMS %.2f -> %.2f "
            "deg; %d iterations, %s, Ceres %.2f s, total %.2f s\n",
            label, rep.frames, rep.observations, 1e3 * rep.rms_before, 1e3 * rep.rms_after, 1e3 * rep.max_before,
