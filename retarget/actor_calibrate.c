@@ -14,8 +14,9 @@
 
 /* actor_solve.h's default natural_weight. */
 #define KT__NATURAL_WEIGHT_DEFAULT 0.01
-/* rad (m for prismatic DoFs) beyond a limit that costs as much as one position sigma
- * (0.57 deg; the penalty grows with its square beyond, actor_calibrate_ceres.cc). */
+/* The joint-limit penalty (actor_calibrate_ceres.cc): its slope, 1 / this per rad (m for
+ * prismatic DoFs) beyond a limit, and the width of its quadratic zone (pseudo-Huber,
+ * linear beyond): 1 deg beyond a limit costs as much as a sample one position sigma off. */
 #define KT__LIMIT_SIGMA 1e-2
 
 static double kt__now(void)
@@ -254,6 +255,7 @@ kt_status kt_actor_calibrate(const kt_marker_tracks *tracks, const kt_markerset 
         double nat = o.solve.natural_weight == 0.0 ? KT__NATURAL_WEIGHT_DEFAULT : o.solve.natural_weight;
         p.sw_natural = nat > 0.0 ? sqrt(nat) : 0.0;
         p.sw_limit = o.solve.ik.ignore_limits ? 0.0 : 1.0 / KT__LIMIT_SIGMA;
+        p.limit_eps = KT__LIMIT_SIGMA;
     }
     p.fix_scales = o.fix_scales;
     p.frame_count = nwin;

@@ -211,20 +211,26 @@ struct VectorPrior {
 // poses minimise the objective the per-frame solve minimises on the calibrated actor:
 //   natural pose: sw_natural * tangent(pose) for every DoF (the rest pose is zero in
 //                 tangent coordinates, skeleton.h), ik.h's h = sum w (theta - theta')^2;
-//   joint limits: e |e|, e = sw_limit * (v - clamp(v, lo, hi)), for every limited DoF v:
-//                 an exterior penalty (Nocedal and Wright 2006, "Numerical Optimization",
-//                 sec. 17.1) standing in for kt_ik's active-set bounds, as Ceres' bounds act
-//                 on ambient parameters and cannot bound a ball's rotation vector. The
-//                 residual is squared so that its Jacobian is continuous at the limit
-//                 (zero there): with a linear one (a kink) LM kept mispredicting the DoFs
-//                 that cross a limit and hit its iteration cap on the synthetic tests.
+//   joint limits: sw_limit * (sqrt(e^2 + eps^2) - eps), e = v - clamp(v, lo, hi), for every
+//                 limited DoF v: an exterior penalty (Nocedal and Wright 2006, "Numerical
+//                 Optimization", sec. 17.1) standing in for kt_ik's active-set bounds, as
+//                 Ceres' bounds act on ambient parameters and cannot bound a ball's rotation
+//                 vector. The residual is the pseudo-Huber function of e (Hartley and
+//                 Zisserman 2004, "Multiple View Geometry", A6.8): quadratic within eps of
+//                 the limit, so its Jacobian is continuous there (zero at the limit; with a
+//                 linear residual, a kink, the trust region kept mispredicting the DoFs that
+//                 cross a limit), and linear beyond, so the cost grows with e^2 like every
+//                 other term. A squared residual (e |e|, tried before) has a quartic cost:
+//                 its Gauss-Newton model is flat at the limit, so steps crossed limits by
+//                 0.1 rad, the cost rose a thousandfold and was rejected, over and over,
+//                 and the solve ran into its iteration cap on every test case.
 // Without the limits the window settles on poses the per-frame solve may not take
 // (the three spine joints, which carry no marker, trading +-40 deg against each other;
 // a hyper-extended knee), and the markerset absorbs them: the calibrated actor then
 // fits no better than the template under the limits.
 struct PoseTerms {
     const kt_skeleton *s;
-    double sw_natural, sw_limit;
+    double sw_natural, sw_limit, eps;
     int residuals() const
     {
         int n = sw_natural > 0.0 ? (int)s->dof_count : 0;
@@ -273,8 +279,9 @@ struct PoseTerms {
             if (sw_limit > 0.0 && jt.has_limits)
                 for (int k = rot0; k < nt; ++k)
                 {
-                    const T d = beyond(tan[k], jt.lower[k - rot0], jt.upper[k - rot0]) * T(sw_limit);
-                    res[rl++] = d * (d < T(0.0) ? -d : d);
+                    const T e = beyond(tan[k], jt.lower[k - rot0], jt.upper[k - rot0]);
+                    /* Exactly zero inside (sqrt's derivative is finite away from 0 only). */
+                    res[rl++] = e == T(0.0) ? T(0.0) : (sqrt(e * e + T(eps * eps)) - T(eps)) * T(sw_limit);
                 }
         }
         return true;
@@ -344,7 +351,7 @@ kt_status run(kt__calib_problem *p)
             pp->SetNumResiduals((int)np);
             problem.AddResidualBlock(pp, nullptr, x);
             if (p->sw_natural > 0.0 || p->sw_limit > 0.0) {
-                PoseTerms terms{s, p->sw_natural, p->sw_limit};
+                PoseTerms terms{s, p->sw_natural, p->sw_limit, p->limit_eps > 0.0 ? p->limit_eps : 1e-2};
                 const int nr = terms.residuals();
                 if (nr > 0) {
                     auto *pt = new ceres::DynamicAutoDiffCostFunction<PoseTerms, kStride>(new PoseTerms(terms));
@@ -401,9 +408,18 @@ kt_status run(kt__calib_problem *p)
                 ordering->AddElementToGroup(p->items[i].q, 1);
         }
     so.linear_solver_ordering = ordering;
-    so.function_tolerance = 1e-10;
-    so.gradient_tolerance = 1e-12;
-    so.parameter_tolerance = 1e-10;
+    /* Powell's dogleg (Nocedal and Wright 2006, sec. 4.1) rather than Levenberg-Marquardt:
+     * the window's gauge-like directions (a leaf bone's rotation against its markers, a
+     * spine segment's twist, the neck's length against the head markers) are held only by
+     * weak priors; LM's radius grew to 1e5 on the well-modelled steps and then overshot
+     * along them, was rejected, shrank, and crept (100 iterations, the cap, on every
+     * synthetic case; dogleg: 11 to 70). The tolerances are relative: a cost change of
+     * 1e-8 of a cost in sigma units (1 cm) is far below a micrometre; gradient and
+     * parameter at Ceres' defaults. */
+    so.trust_region_strategy_type = ceres::DOGLEG;
+    so.function_tolerance = 1e-8;
+    so.gradient_tolerance = 1e-10;
+    so.parameter_tolerance = 1e-8;
     so.logging_type = ceres::SILENT;
     so.minimizer_progress_to_stdout = false;
     /* One thread: the Schur elimination sums in thread order, and kinetag promises

@@ -46,6 +46,7 @@ typedef struct kt__calib_problem {
                                  toward the rest pose); 0: none */
     double sw_limit;          /* sqrt weight of the joint-limit penalty per radian (or metre)
                                  beyond a limit; 0: limits not applied */
+    double limit_eps;         /* the penalty's quadratic zone beyond a limit, rad (m); 0: 1e-2 */
     int fix_scales;
     size_t frame_count;
     double *poses;            /* [frame_count * param_count] in/out */

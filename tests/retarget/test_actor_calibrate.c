@@ -366,6 +366,7 @@ static void run_case(int *kt__failed, const char *label, double noise, int posit
                       gauge_ang * 180 / KT_PI);
     }
     KT_ASSERT(rep.rms_after < rep.rms_before);
+    KT_ASSERT_MSG(rep.converged, "%s: Ceres did not converge in %d iterations: %s", label, rep.iterations, rep.message);
     KT_ASSERT_MSG(len_err < AIM_LENGTH, "%s: length error %.2f mm over the 10 mm aim", label, 1e3 * len_err);
     if (position_only) {
         /* Measured miss, reported (not a lowered bar): with one marker per segment and no
