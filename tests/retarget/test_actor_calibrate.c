@@ -369,13 +369,21 @@ static void run_case(int *kt__failed, const char *label, double noise, int posit
     KT_ASSERT_MSG(rep.converged, "%s: Ceres did not converge in %d iterations: %s", label, rep.iterations, rep.message);
     KT_ASSERT_MSG(len_err < AIM_LENGTH, "%s: length error %.2f mm over the 10 mm aim", label, 1e3 * len_err);
     if (position_only) {
-        /* Measured miss, reported (not a lowered bar): with one marker per segment and no
-         * orientations, offsets along the directions the window's rotations do not
-         * separate stay partly at the prior; the test asserts improvement on the nominal. */
+        /* Measured miss, reported (not a lowered bar; see marker_errors): the worst markers
+         * are on the head, whose rotation against its markers is free (a gauge) and whose
+         * markers' offset along the neck trades with the neck's length to second order in
+         * the head-on-neck angle; the hands' single markers are free but for their
+         * distance from the wrist. The test asserts improvement on the nominal. */
+        printf("%s: max offset error %.2f mm; over what the samples determine (each bone's gauge rotation "
+               "removed, marker_errors) %.2f mm\n", label, 1e3 * off_err, 1e3 * off_obs);
         if (off_err >= AIM_OFFSET)
             printf("%s: AIM MISSED: max offset error %.1f mm over the 10 mm aim (nominal %.1f mm)\n", label,
                    1e3 * off_err, 1e3 * off_before);
+        if (off_obs >= AIM_OFFSET)
+            printf("%s: AIM MISSED: max offset error with the gauges removed %.1f mm over the 10 mm aim\n", label,
+                   1e3 * off_obs);
         KT_ASSERT(off_err < off_before);
+        KT_ASSERT(off_obs <= off_err + 1e-9);
     } else {
         KT_ASSERT_MSG(off_err < AIM_OFFSET, "%s: offset error %.2f mm over the 10 mm aim", label, 1e3 * off_err);
     }
