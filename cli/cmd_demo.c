@@ -13,6 +13,11 @@
 #include "core/log.h"
 
 #define KT__DEMO_DIR "kinetag-demo"
+/* The demo's capture (docs/pipeline.md, "The demo's capture"): four cameras on the
+ * diagonals of a 3.2 m circle at 1280x720, the built-in markerset with its large tags, and
+ * a take short enough (1.6 s, about two metres of walk) to stay in every camera's view. */
+#define KT__DEMO_SECONDS 1.6
+#define KT__DEMO_CAMERAS 4
 
 static void kt__demo_help(FILE *out)
 {
@@ -52,12 +57,16 @@ static kt_status kt__demo_project(kt_project *p)
     snprintf(p->name, sizeof p->name, "demo_walk");
     p->has_synth = 1;
     p->synth_motion = strdup("builtin:walk");
-    p->synth_seconds = 2.0;
-    p->synth_cameras = 2;
-    p->synth_width = 960;
-    p->synth_height = 540;
+    p->synth_seconds = KT__DEMO_SECONDS;
+    p->synth_cameras = KT__DEMO_CAMERAS;
+    p->synth_width = 1280;
+    p->synth_height = 720;
+    p->synth_large_tags = 1;
     p->synth_noise = 2.0;
     p->synth_seed = 7;
+    /* Quads on the full-resolution image: the hands' and feet's tags are 15-25 px, which
+     * the default half-resolution quad search misses (docs/pipeline.md). */
+    p->quad_decimate = 1.0;
     p->overlay = 1; /* the report's thumbnails come from the overlay videos */
     p->character_count = 2;
     p->characters[0] = strdup("builtin:tall");
@@ -98,8 +107,8 @@ int kt_cmd_demo(int argc, char **argv)
     if (s == KT_OK) {
         const kt_pipeline_figures *f = &res.figures;
         /* The results are the demo's output: printed on stdout, not through the log. */
-        printf("kinetag demo: built-in walk, %zu frames at %g Hz, 2 cameras 960x540, 36 tags\n", f->frames,
-               f->frame_rate);
+        printf("kinetag demo: built-in walk, %zu frames at %g Hz, %d cameras 1280x720, 36 large tags\n", f->frames,
+               f->frame_rate, KT__DEMO_CAMERAS);
         printf("  stages: %zu ran, %zu up to date; wall time %.1f s\n", res.ran, res.skipped, kt__now() - t0);
         printf("  tracking:   %.1f %% of tag-frames tracked; tag position error mean %.1f mm, p95 %.1f mm\n",
                100.0 * f->tracked_fraction, acc.tag_error_mm, acc.tag_error_p95_mm);

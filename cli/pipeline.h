@@ -76,6 +76,7 @@ typedef struct kt_project {
     uint64_t synth_seed;
     double synth_noise;     /* gray levels; < 0 in the file: 0 */
     int synth_blur;         /* blur samples */
+    int synth_large_tags;   /* built-in markerset with sizes for a 3 m rig (synth "large_tags") */
     /* cameras (without synth) */
     size_t camera_count;
     char *videos[KT_PROJECT_MAX_CAMERAS];
@@ -85,6 +86,7 @@ typedef struct kt_project {
     double smooth_hz;       /* 0: no smoothing */
     int threads;            /* 0: tracker default */
     int overlay;            /* nonzero: overlay videos in overlay/ */
+    double quad_decimate;   /* detector quad decimation (track "quad_decimate"); 0: 2 */
     /* actor */
     int calibrate;          /* default 1 */
     double window_start, window_end; /* seconds; end 0: the whole take */
@@ -164,6 +166,7 @@ typedef struct kt_track_job {
     const char *markerset;  /* file */
     double smooth_hz;
     int threads;
+    double quad_decimate;    /* detector's quad decimation; 0: its default (2) */
     const char *overlay_dir; /* NULL: none */
     const char *sidecar_path, *trc_path, *figures_path; /* figures_path may be NULL */
 } kt_track_job;

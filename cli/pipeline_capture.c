@@ -66,14 +66,18 @@ kt_status kt_pipeline__synth_motion(const kt_project *p, kt_motion **out)
     return s;
 }
 
-/* The hips' world position half way through m: the default rig looks there. */
-static kt_vec3 kt__mid_root(const kt_motion *m)
+/* The hips' mean world position over m: the rig looks at the middle of the path. */
+static kt_vec3 kt__mean_root(const kt_motion *m)
 {
     kt_vec3 c = kt_vec3_make(0.0, 0.95, 0.0);
     kt_xform *w = malloc(m->skel->joint_count * sizeof *w);
     if (w && m->frame_count) {
-        kt_fk_run(m->skel, kt_motion_pose_const(m, m->frame_count / 2), w);
-        c = kt_vec3_make(w[0].t.x, 0.95, w[0].t.z);
+        kt_vec3 sum = kt_vec3_make(0.0, 0.0, 0.0);
+        for (size_t k = 0; k < m->frame_count; ++k) {
+            kt_fk_run(m->skel, kt_motion_pose_const(m, k), w);
+            sum = kt_vec3_add(sum, w[0].t);
+        }
+        c = kt_vec3_scale(sum, 1.0 / (double)m->frame_count);
     }
     free(w);
     return c;
@@ -87,18 +91,78 @@ kt_status kt_pipeline__synth_cameras(const kt_project *p, const kt_motion *m, kt
     memset(&ro, 0, sizeof ro);
     ro.width = p->synth_width;
     ro.height = p->synth_height;
-    /* A closer, narrower rig than the renderer's default: 6 cm tags are ~25 px at 960x540,
-     * above the size the detector finds reliably (docs/capture.md). */
-    ro.hfov_deg = 50.0;
-    ro.radius = 2.6;
-    ro.camera_height = 1.3;
-    ro.start_deg = 30.0;
-    ro.target = kt__mid_root(m);
+    /* A capture volume for a short walk (docs/pipeline.md, "The demo's capture"): at
+     * 3.2 m a 64 deg horizontal field (36 deg vertical at 16:9) covers the whole body
+     * from every camera while the hips travel +-1 m about the aim point; a low camera
+     * (1.05 m, about hip height) keeps feet and head inside the same field. */
+    ro.hfov_deg = 64.0;
+    ro.radius = 3.2;
+    ro.camera_height = 1.05;
+    ro.target = kt__mean_root(m);
     size_t n = p->synth_cameras ? p->synth_cameras : 2;
-    kt_status s = kt_render_rig_default(n, &ro, cams);
+    if (n > 8)
+        return kt_fail(KT_ERR_INVALID_ARG, "synth: %zu cameras, expected 1..8", n);
+    /* Cameras on the diagonals, never in facing pairs: two stand 90 deg apart (front left
+     * and front right), so that every tag facing forward is seen by both; more are spread
+     * evenly from 45 deg. Opposite cameras see disjoint tags and add no second view. */
+    for (size_t i = 0; i < n; ++i) {
+        ro.start_deg = n == 2 ? (i == 0 ? 45.0 : -45.0) : 45.0 + 360.0 * (double)i / (double)n;
+        kt_status s = kt_render_rig_default(1, &ro, &cams[i]);
+        if (s != KT_OK)
+            return s;
+    }
+    *count = n;
+    return KT_OK;
+}
+
+/* Tag sizes (metres, black square) of the built-in markerset for a room-sized capture
+ * (the project's synth "large_tags"), by tag id (sample_markerset.c's table): as large
+ * as each segment carries flat, a printed tag being 10/8 of its black square: 9-10 cm on
+ * the trunk and thighs, 8 cm on the upper arms, 7 cm on the head, shanks and the backs of
+ * the hands, 6.5 cm on the forearms (two cuffs share the segment), 6 cm on the instep,
+ * 5 cm on the heel. About 30 px and more at 3.2 m with 1280 px over 64 deg. */
+static const double kt__large_sizes[KT_SAMPLE_MARKERSET_TAG_COUNT] = {
+    0.09, 0.09, 0.09, 0.09, 0.10, 0.10, 0.09, 0.09,  /* pelvis, spine, chest, upper chest */
+    0.07, 0.07, 0.07, 0.07,                          /* head */
+    0.08, 0.08, 0.08, 0.08,                          /* upper arms */
+    0.065, 0.065, 0.065, 0.065,                      /* forearms */
+    0.07, 0.07,                                      /* hands */
+    0.09, 0.09, 0.09, 0.09, 0.09, 0.09,              /* thighs */
+    0.07, 0.07, 0.07, 0.07,                          /* shanks */
+    0.06, 0.06, 0.05, 0.05,                          /* instep, heel */
+};
+
+/* The built-in markerset on skel, with the large sizes when asked. */
+static kt_status kt__synth_markerset(const kt_project *p, const kt_skeleton *skel, kt_markerset **out)
+{
+    kt_markerset *ms = NULL, *big = NULL;
+    kt_status s = kt_sample_markerset_create(skel, &ms);
+    if (s != KT_OK || !p->synth_large_tags) {
+        if (s == KT_OK)
+            *out = ms;
+        return s;
+    }
+    s = kt_markerset_create(ms->family, ms->tag_size, &big);
+    for (size_t i = 0; s == KT_OK && i < ms->tag_count; ++i) {
+        const kt_markerset_tag *t = &ms->tags[i];
+        kt_markerset_tag_desc d;
+        memset(&d, 0, sizeof d);
+        d.id = t->id;
+        d.bone = t->bone;
+        d.size = t->id >= 0 && t->id < KT_SAMPLE_MARKERSET_TAG_COUNT ? kt__large_sizes[t->id] : t->size;
+        d.pose = t->pose;
+        d.calibrate = t->calibrate;
+        s = kt_markerset_add_tag(big, &d);
+    }
     if (s == KT_OK)
-        *count = n;
-    return s;
+        s = kt_markerset_validate(big, skel);
+    kt_markerset_destroy(ms);
+    if (s != KT_OK) {
+        kt_markerset_destroy(big);
+        return s;
+    }
+    *out = big;
+    return KT_OK;
 }
 
 kt_status kt_pipeline_synth(const kt_project *p, const char *dir)
@@ -116,7 +180,7 @@ kt_status kt_pipeline_synth(const kt_project *p, const char *dir)
     if (p->markerset)
         s = kt_markerset_read(p->markerset, &ms);
     else
-        s = kt_sample_markerset_create(m->skel, &ms);
+        s = kt__synth_markerset(p, m->skel, &ms);
     if (s == KT_OK)
         s = kt_pipeline__synth_cameras(p, m, cams, &n);
     kt_render_options ro;
@@ -226,6 +290,7 @@ kt_status kt_pipeline_track(const kt_track_job *job, double *tracked_fraction)
     kt_tracker_options o;
     memset(&o, 0, sizeof o);
     o.threads = job->threads;
+    o.detector.quad_decimate = job->quad_decimate;
     o.filter.cutoff_hz = job->smooth_hz;
     o.overlay_dir = job->overlay_dir;
     o.on_detections = kt__on_detections;

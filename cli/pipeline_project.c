@@ -100,7 +100,7 @@ static kt_status kt__flag(kt__pctx *c, const json_t *obj, const char *key, int *
 static kt_status kt__synth(kt__pctx *c, const json_t *o, kt_project *p)
 {
     static const char *const keys[] = {"motion", "bvh_scale", "seconds", "fps",  "rig",  "cameras",
-                                       "width",  "height",    "seed",    "noise", "blur"};
+                                       "width",  "height",    "seed",    "noise", "blur", "large_tags"};
     kt_status s = kt_config_check_keys(c->cfg, o, keys, sizeof keys / sizeof keys[0]);
     int64_t cams = (int64_t)p->synth_cameras, w = p->synth_width, h = p->synth_height, seed = 1, blur = 0;
     if (s == KT_OK)
@@ -135,6 +135,8 @@ static kt_status kt__synth(kt__pctx *c, const json_t *o, kt_project *p)
         s = kt__nonneg(c, o, "noise", 0.0, &p->synth_noise);
     if (s == KT_OK)
         s = kt_config_get_int_or(c->cfg, o, "blur", 0, 16, blur, &blur);
+    if (s == KT_OK)
+        s = kt__flag(c, o, "large_tags", &p->synth_large_tags);
     if (s == KT_OK) {
         p->synth_cameras = (size_t)cams;
         p->synth_width = (int)w;
@@ -280,15 +282,20 @@ static kt_status kt__project(kt__pctx *c, kt_project *p)
     if (s == KT_OK)
         s = kt_config_get_object_or(c->cfg, root, "track", NULL, &o);
     if (s == KT_OK && o) {
-        static const char *const tk[] = {"smooth_hz", "threads", "overlay"};
+        static const char *const tk[] = {"smooth_hz", "threads", "overlay", "quad_decimate"};
         int64_t th = 0;
-        s = kt_config_check_keys(c->cfg, o, tk, 3);
+        s = kt_config_check_keys(c->cfg, o, tk, 4);
         if (s == KT_OK)
             s = kt__nonneg(c, o, "smooth_hz", 0.0, &p->smooth_hz);
         if (s == KT_OK)
             s = kt_config_get_int_or(c->cfg, o, "threads", 0, 64, 0, &th);
         if (s == KT_OK)
             s = kt__flag(c, o, "overlay", &p->overlay);
+        if (s == KT_OK)
+            s = kt__nonneg(c, o, "quad_decimate", 0.0, &p->quad_decimate);
+        if (s == KT_OK && p->quad_decimate != 0.0 && !(p->quad_decimate >= 1.0 && p->quad_decimate <= 8.0))
+            s = kt_config_fail_key(c->cfg, o, "quad_decimate", KT_ERR_PARSE, "must be 0 (default) or in [1, 8], got %g",
+                                   p->quad_decimate);
         p->threads = (int)th;
     }
     if (s == KT_OK)

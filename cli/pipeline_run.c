@@ -148,9 +148,9 @@ static kt_status kt__stage_synth(kt__run *r)
         s = kt_stamp_add_file(&st, "markerset", p->markerset);
     kt_stamp_add_option(&st, "motion", "%s", strncmp(p->synth_motion, "builtin:", 8) == 0 ? p->synth_motion : "file");
     kt_stamp_add_option(&st, "render", "scale %.17g seconds %.17g fps %.17g cameras %zu size %dx%d seed %llu "
-                        "noise %.17g blur %d", p->synth_bvh_scale, p->synth_seconds, p->synth_fps, n,
-                        p->synth_width, p->synth_height, (unsigned long long)p->synth_seed, p->synth_noise,
-                        p->synth_blur);
+                        "noise %.17g blur %d large_tags %d rig diagonal-3.2m-64deg", p->synth_bvh_scale, p->synth_seconds,
+                        p->synth_fps, n, p->synth_width, p->synth_height, (unsigned long long)p->synth_seed,
+                        p->synth_noise, p->synth_blur, p->synth_large_tags && !p->markerset);
     char outs[2 * KT_PROJECT_MAX_CAMERAS + 3][KT_PATH_MAX];
     const char *outp[2 * KT_PROJECT_MAX_CAMERAS + 3];
     size_t no = 0;
@@ -210,6 +210,8 @@ static kt_status kt__stage_track(kt__run *r)
     /* threads are not an option of the result: the tracker is bit-identical for any count. */
     kt_stamp_add_option(&st, "smooth_hz", "%.17g", p->smooth_hz);
     kt_stamp_add_option(&st, "overlay", "%d", p->overlay);
+    if (p->quad_decimate != 0.0)
+        kt_stamp_add_option(&st, "quad_decimate", "%.17g", p->quad_decimate);
     const char *outs[] = {side, trc, fig};
     if (s == KT_OK && !kt__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
         kt_track_job job;
@@ -222,6 +224,7 @@ static kt_status kt__stage_track(kt__run *r)
         job.markerset = r->markerset;
         job.smooth_hz = p->smooth_hz;
         job.threads = p->threads;
+        job.quad_decimate = p->quad_decimate;
         job.overlay_dir = p->overlay ? ov : NULL;
         job.sidecar_path = side;
         job.trc_path = trc;

@@ -21,9 +21,11 @@ static void demo_like(kt_project *p)
     snprintf(p->name, sizeof p->name, "walk");
     p->has_synth = 1;
     p->synth_motion = strdup("builtin:walk");
-    p->synth_seconds = 2.0;
-    p->synth_width = 960;
-    p->synth_height = 540;
+    p->synth_seconds = 1.6;
+    p->synth_cameras = 4;
+    p->synth_width = 1280;
+    p->synth_height = 720;
+    p->synth_large_tags = 1;
     p->synth_noise = 2.0;
     p->synth_seed = 7;
     p->character_count = 1;
@@ -61,7 +63,7 @@ KT_TEST(actor_matches_the_truth)
     printf("accuracy: %zu frames; tag error mean %.1f mm p95 %.1f mm; joint angles RMS %.2f deg; hands/feet mean "
            "%.2f cm max %.2f cm\n",
            a.frames, a.tag_error_mm, a.tag_error_p95_mm, a.joint_rms_deg, a.effector_mean_cm, a.effector_max_cm);
-    KT_ASSERT(a.frames == 61);
+    KT_ASSERT(a.frames == 49);
     printf("accuracy: joint angles without twist %.2f deg, all joints %.2f deg, worst %s %.1f deg\n",
            a.joint_swing_rms_deg, a.joint_all_rms_deg, a.worst_joint, a.worst_joint_rms_deg);
     KT_ASSERT(a.tag_error_mm < 13.0);
