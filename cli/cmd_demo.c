@@ -1,5 +1,5 @@
 /* cli/cmd_demo.c: `kinetag demo`, the main job end to end on built-in data: renders the
- * built-in walk wearing the default markerset in two cameras of the default rig, runs the
+ * built-in walk wearing the built-in markerset (large tags) in four cameras, runs the
  * whole pipeline onto both built-in characters and prints the accuracy against the ground
  * truth the renderer knows exactly. */
 #include <stdio.h>
@@ -24,8 +24,9 @@ static void kt__demo_help(FILE *out)
     fprintf(out,
             "usage: kinetag demo [-o DIR] [--force] [-q] [-v]\n"
             "\n"
-            "Renders the built-in walk (2 s at 30 fps) wearing the default 36-tag markerset, seen by\n"
-            "2 cameras (960x540) of the default rig, then runs the whole pipeline: tracking, actor\n"
+            "Renders the built-in walk (1.6 s at 30 fps) wearing the built-in 36-tag markerset with\n"
+            "large tags (5-10 cm), seen by 4 cameras (1280x720, 64 deg) on the diagonals of a 3.2 m\n"
+            "circle, then runs the whole pipeline: tracking, actor\n"
             "calibration and solve, retargeting onto the built-in 'tall' and 'stocky' characters\n"
             "(glTF) and the HTML report. Prints the accuracy against the ground truth: tag position\n"
             "error (mm), joint-angle RMS (degrees) and hand/foot error (cm) of the solved actor, and\n"

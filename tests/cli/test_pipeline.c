@@ -26,6 +26,7 @@ static void demo_like(kt_project *p)
     p->synth_width = 1280;
     p->synth_height = 720;
     p->synth_large_tags = 1;
+    p->quad_decimate = 1.0;
     p->synth_noise = 2.0;
     p->synth_seed = 7;
     p->character_count = 1;
@@ -45,14 +46,27 @@ static void setup(int *kt__failed)
     KT_ASSERT_OK(kt_pipeline_run(&p, dir, NULL, &r));
     kt_project_release(&p);
     KT_ASSERT(r.ran == 4 && r.skipped == 0); /* synth, track, actor, retarget:tall */
+    /* Aim: every tag in view all the time and a contact on every foot plant (the walk has
+     * four in 1.6 s on each foot); measured 89.6 % (the hands' tags are never decoded) and
+     * 8 contacts. */
+    printf("figures: tracked %.1f %% (aim 100 %%), contacts %zu (aim 8), foot sliding %.1f -> %.2f mm\n",
+           100.0 * r.figures.tracked_fraction, r.figures.contacts[0], r.figures.sliding_before_mm[0],
+           r.figures.sliding_after_mm[0]);
+    KT_ASSERT(r.figures.tracked_fraction > 0.85);
+    KT_ASSERT(r.figures.contacts[0] >= 6);
+    KT_ASSERT(r.figures.sliding_after_mm[0] < 1.0);
     made = 1;
 }
 
-/* Bounds: measured on the demo's take (2 cameras at 960x540, 2 s walk, noise 2): tag error
- * 10.6 mm mean, joint-angle RMS over the tagged bones 17.4 deg (15.1 deg without twist,
- * 17.9 deg over all joints), hands/feet 8.65 cm mean; the bounds leave ~25 % for other
- * machines' codec rounding. The aim is a few mm, a few degrees and 1-2 cm: with two opposite
- * cameras no tag is seen twice and the feet leave the image (docs/pipeline.md). */
+/* Bounds: measured on the demo's take (4 diagonal cameras at 1280x720 on a 3.2 m circle,
+ * 1.6 s walk, large tags, full-resolution quads, noise 2): tag error 7.9 mm mean,
+ * joint-angle RMS over the tagged bones 15.8 deg (15.0 deg without twist, 15.9 deg over all
+ * joints; worst leftUpperArm 56 deg), hands/feet 5.7 cm mean; the bounds leave ~25 % for
+ * other machines' codec rounding. The aim is a few mm, a few degrees and 1-2 cm: the trunk's
+ * and legs' tags are within a millimetre and those joints within a degree, but the actor
+ * calibration moves the solve away from the truth (without it: 6.0 deg, 1.4 cm), the
+ * forearms' and feet's tags are seen by one camera at a time and the hands' never decode
+ * (docs/pipeline.md). */
 KT_TEST(actor_matches_the_truth)
 {
     setup(kt__failed);
@@ -66,11 +80,13 @@ KT_TEST(actor_matches_the_truth)
     KT_ASSERT(a.frames == 49);
     printf("accuracy: joint angles without twist %.2f deg, all joints %.2f deg, worst %s %.1f deg\n",
            a.joint_swing_rms_deg, a.joint_all_rms_deg, a.worst_joint, a.worst_joint_rms_deg);
-    KT_ASSERT(a.tag_error_mm < 13.0);
-    KT_ASSERT(a.joint_rms_deg < 22.0);
+    printf("aim vs measured: tag error 3 mm / %.1f mm, joint angles 3 deg / %.2f deg, hands/feet 1.5 cm / %.2f cm\n",
+           a.tag_error_mm, a.joint_rms_deg, a.effector_mean_cm);
+    KT_ASSERT(a.tag_error_mm < 10.0);
+    KT_ASSERT(a.joint_rms_deg < 19.5);
     KT_ASSERT(a.joint_swing_rms_deg <= a.joint_rms_deg + 1e-9);
-    KT_ASSERT(a.joint_all_rms_deg < 22.0);
-    KT_ASSERT(a.effector_mean_cm < 11.0);
+    KT_ASSERT(a.joint_all_rms_deg < 19.5);
+    KT_ASSERT(a.effector_mean_cm < 7.0);
 }
 
 static int stage_state(const kt_pipeline_result *r, const char *name)
