@@ -14,10 +14,14 @@
 
 #define KT__DEMO_DIR "kinetag-demo"
 /* The demo's capture (docs/pipeline.md, "The demo's capture"): four cameras on the
- * diagonals of a 3.2 m circle at 1280x720, the built-in markerset with its large tags, and
- * a take short enough (1.6 s, about two metres of walk) to stay in every camera's view. */
+ * diagonals of a 3.2 m circle at 1280x960 (4:3: a 38 deg vertical field holds the standing
+ * body, and the narrower horizontal one gives tags more pixels than 16:9 would), the built-in
+ * markerset with its large tags, and a take short enough (1.6 s, about two metres of walk)
+ * to stay in every camera's view. */
 #define KT__DEMO_SECONDS 1.6
 #define KT__DEMO_CAMERAS 4
+#define KT__DEMO_WIDTH 1280
+#define KT__DEMO_HEIGHT 960
 
 static void kt__demo_help(FILE *out)
 {
@@ -25,13 +29,13 @@ static void kt__demo_help(FILE *out)
             "usage: kinetag demo [-o DIR] [--force] [-q] [-v]\n"
             "\n"
             "Renders the built-in walk (1.6 s at 30 fps) wearing the built-in 36-tag markerset with\n"
-            "large tags (5-10 cm), seen by 4 cameras (1280x720, 64 deg) on the diagonals of a 3.2 m\n"
-            "circle, then runs the whole pipeline: tracking, actor\n"
-            "calibration and solve, retargeting onto the built-in 'tall' and 'stocky' characters\n"
-            "(glTF) and the HTML report. Prints the accuracy against the ground truth: tag position\n"
-            "error (mm), joint-angle RMS (degrees) and hand/foot error (cm) of the solved actor, and\n"
-            "foot sliding before/after the contact solve on each character. Takes about a minute on\n"
-            "2 cores; a second run reuses what is up to date.\n"
+            "large tags (5-10 cm), seen by 4 cameras (1280x960, 49 deg) on the diagonals of a 3.2 m\n"
+            "circle, then runs the whole pipeline: tracking, actor calibration and solve,\n"
+            "retargeting onto the built-in 'tall' and 'stocky' characters (glTF) and the HTML\n"
+            "report. Prints the accuracy against the ground truth: tag position error (mm),\n"
+            "joint-angle RMS (degrees) and hand/foot error (cm) of the solved actor, and foot\n"
+            "sliding before/after the contact solve on each character. Takes about 45 s of CPU\n"
+            "(one to two minutes on 2 busy cores); a second run reuses what is up to date.\n"
             "\n"
             "options:\n"
             "  -o, --output DIR  output folder (default: ./" KT__DEMO_DIR ")\n"
@@ -60,8 +64,8 @@ static kt_status kt__demo_project(kt_project *p)
     p->synth_motion = strdup("builtin:walk");
     p->synth_seconds = KT__DEMO_SECONDS;
     p->synth_cameras = KT__DEMO_CAMERAS;
-    p->synth_width = 1280;
-    p->synth_height = 720;
+    p->synth_width = KT__DEMO_WIDTH;
+    p->synth_height = KT__DEMO_HEIGHT;
     p->synth_large_tags = 1;
     p->synth_noise = 2.0;
     p->synth_seed = 7;
@@ -108,8 +112,8 @@ int kt_cmd_demo(int argc, char **argv)
     if (s == KT_OK) {
         const kt_pipeline_figures *f = &res.figures;
         /* The results are the demo's output: printed on stdout, not through the log. */
-        printf("kinetag demo: built-in walk, %zu frames at %g Hz, %d cameras 1280x720, 36 large tags\n", f->frames,
-               f->frame_rate, KT__DEMO_CAMERAS);
+        printf("kinetag demo: built-in walk, %zu frames at %g Hz, %d cameras %dx%d, 36 large tags\n", f->frames,
+               f->frame_rate, KT__DEMO_CAMERAS, KT__DEMO_WIDTH, KT__DEMO_HEIGHT);
         printf("  stages: %zu ran, %zu up to date; wall time %.1f s\n", res.ran, res.skipped, kt__now() - t0);
         printf("  tracking:   %.1f %% of tag-frames tracked; tag position error mean %.1f mm, p95 %.1f mm\n",
                100.0 * f->tracked_fraction, acc.tag_error_mm, acc.tag_error_p95_mm);

@@ -68,6 +68,9 @@ kt_status kt_pipeline__synth_motion(const kt_project *p, kt_motion **out)
     return s;
 }
 
+#define KT__PI 3.14159265358979323846
+#define KT__RIG_VFOV_DEG 38.0
+
 /* The hips' mean world position over m: the rig looks at the middle of the path. */
 static kt_vec3 kt__mean_root(const kt_motion *m)
 {
@@ -93,11 +96,16 @@ kt_status kt_pipeline__synth_cameras(const kt_project *p, const kt_motion *m, kt
     memset(&ro, 0, sizeof ro);
     ro.width = p->synth_width;
     ro.height = p->synth_height;
-    /* A capture volume for a short walk (docs/pipeline.md, "The demo's capture"): at
-     * 3.2 m a 64 deg horizontal field (36 deg vertical at 16:9) covers the whole body
-     * from every camera while the hips travel +-1 m about the aim point; a low camera
-     * (1.05 m, about hip height) keeps feet and head inside the same field. */
-    ro.hfov_deg = 64.0;
+    /* A capture volume for a short walk (docs/pipeline.md, "The demo's capture"): a 38 deg
+     * vertical field at 3.2 m covers the whole body from every camera while the hips travel
+     * +-1 m about the aim point (2.6 m from the nearest camera at the ends); a low camera
+     * (1.05 m, about hip height) keeps feet and head inside the same field. The horizontal
+     * field follows the aspect ratio: 63 deg at 16:9, 49 deg at 4:3, where the same pixels
+     * give tags a third larger. */
+    int w = ro.width ? ro.width : 1280, h = ro.height ? ro.height : 720;
+    ro.hfov_deg = 2.0 * atan(tan(0.5 * KT__RIG_VFOV_DEG * KT__PI / 180.0) * (double)w / (double)h) * 180.0 / KT__PI;
+    if (ro.hfov_deg > 120.0) /* very wide images: the rig's field stays a plausible lens */
+        ro.hfov_deg = 120.0;
     ro.radius = 3.2;
     ro.camera_height = 1.05;
     ro.target = kt__mean_root(m);

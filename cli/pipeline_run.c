@@ -148,7 +148,7 @@ static kt_status kt__stage_synth(kt__run *r)
         s = kt_stamp_add_file(&st, "markerset", p->markerset);
     kt_stamp_add_option(&st, "motion", "%s", strncmp(p->synth_motion, "builtin:", 8) == 0 ? p->synth_motion : "file");
     kt_stamp_add_option(&st, "render", "scale %.17g seconds %.17g fps %.17g cameras %zu size %dx%d seed %llu "
-                        "noise %.17g blur %d large_tags %d rig diagonal-3.2m-64deg", p->synth_bvh_scale, p->synth_seconds,
+                        "noise %.17g blur %d large_tags %d rig diagonal-3.2m-v38deg", p->synth_bvh_scale, p->synth_seconds,
                         p->synth_fps, n, p->synth_width, p->synth_height, (unsigned long long)p->synth_seed,
                         p->synth_noise, p->synth_blur, p->synth_large_tags && !p->markerset);
     char outs[2 * KT_PROJECT_MAX_CAMERAS + 3][KT_PATH_MAX];

@@ -24,7 +24,7 @@ static void demo_like(kt_project *p)
     p->synth_seconds = 1.6;
     p->synth_cameras = 4;
     p->synth_width = 1280;
-    p->synth_height = 720;
+    p->synth_height = 960;
     p->synth_large_tags = 1;
     p->quad_decimate = 1.0;
     p->synth_noise = 2.0;
@@ -47,26 +47,25 @@ static void setup(int *kt__failed)
     kt_project_release(&p);
     KT_ASSERT(r.ran == 4 && r.skipped == 0); /* synth, track, actor, retarget:tall */
     /* Aim: every tag in view all the time and a contact on every foot plant (the walk has
-     * four in 1.6 s on each foot); measured 89.6 % (the hands' tags are never decoded) and
+     * four in 1.6 s on each foot); measured 90.1 % (the hands' tags are never decoded) and
      * 8 contacts. */
     printf("figures: tracked %.1f %% (aim 100 %%), contacts %zu (aim 8), foot sliding %.1f -> %.2f mm\n",
            100.0 * r.figures.tracked_fraction, r.figures.contacts[0], r.figures.sliding_before_mm[0],
            r.figures.sliding_after_mm[0]);
     KT_ASSERT(r.figures.tracked_fraction > 0.85);
-    KT_ASSERT(r.figures.contacts[0] >= 6);
+    KT_ASSERT(r.figures.contacts[0] >= 7);
     KT_ASSERT(r.figures.sliding_after_mm[0] < 1.0);
     made = 1;
 }
 
-/* Bounds: measured on the demo's take (4 diagonal cameras at 1280x720 on a 3.2 m circle,
- * 1.6 s walk, large tags, full-resolution quads, noise 2): tag error 7.9 mm mean,
- * joint-angle RMS over the tagged bones 15.8 deg (15.0 deg without twist, 15.9 deg over all
- * joints; worst leftUpperArm 56 deg), hands/feet 5.7 cm mean; the bounds leave ~25 % for
- * other machines' codec rounding. The aim is a few mm, a few degrees and 1-2 cm: the trunk's
- * and legs' tags are within a millimetre and those joints within a degree, but the actor
- * calibration moves the solve away from the truth (without it: 6.0 deg, 1.4 cm), the
- * forearms' and feet's tags are seen by one camera at a time and the hands' never decode
- * (docs/pipeline.md). */
+/* Bounds: measured on the demo's take (4 diagonal cameras at 1280x960 on a 3.2 m circle,
+ * 1.6 s walk, large tags, full-resolution quads, noise 2): tag error 3.7 mm mean,
+ * joint-angle RMS over the tagged bones 5.81 deg (5.62 deg without twist, 8.89 deg over all
+ * joints; worst leftLowerArm 14.5 deg), hands/feet 1.27 cm mean; the bounds leave ~25 % for
+ * other machines' codec rounding. The aim is a few mm, a few degrees and 1-2 cm: the trunk's,
+ * head's and legs' tags are within a millimetre and those joints within about a degree, but
+ * the forearms' and feet's tags are mostly seen by one camera at a time and the hands' never
+ * decode, so forearms and hands carry 10-15 deg (docs/pipeline.md). */
 KT_TEST(actor_matches_the_truth)
 {
     setup(kt__failed);
@@ -82,11 +81,11 @@ KT_TEST(actor_matches_the_truth)
            a.joint_swing_rms_deg, a.joint_all_rms_deg, a.worst_joint, a.worst_joint_rms_deg);
     printf("aim vs measured: tag error 3 mm / %.1f mm, joint angles 3 deg / %.2f deg, hands/feet 1.5 cm / %.2f cm\n",
            a.tag_error_mm, a.joint_rms_deg, a.effector_mean_cm);
-    KT_ASSERT(a.tag_error_mm < 10.0);
-    KT_ASSERT(a.joint_rms_deg < 19.5);
+    KT_ASSERT(a.tag_error_mm < 4.6);
+    KT_ASSERT(a.joint_rms_deg < 7.3);
     KT_ASSERT(a.joint_swing_rms_deg <= a.joint_rms_deg + 1e-9);
-    KT_ASSERT(a.joint_all_rms_deg < 19.5);
-    KT_ASSERT(a.effector_mean_cm < 7.0);
+    KT_ASSERT(a.joint_all_rms_deg < 11.0);
+    KT_ASSERT(a.effector_mean_cm < 1.6);
 }
 
 static int stage_state(const kt_pipeline_result *r, const char *name)
@@ -181,6 +180,17 @@ KT_TEST(project_errors_point_into_the_file)
                                         "p.json", "base", &p));
     KT_ASSERT(strcmp(p.videos[0], "base/a.avi") == 0 && strcmp(p.characters[1], "builtin:tall") == 0);
     kt_project_release(&p);
+    /* the demo's capture options: large tags, full-resolution quads */
+    KT_ASSERT_OK(kt_project_read_string("{\"synth\": {\"large_tags\": true}, \"track\": {\"quad_decimate\": 1}, "
+                                        "\"characters\": [\"builtin:tall\"]}", "p.json", ".", &p));
+    KT_ASSERT(p.synth_large_tags == 1 && p.quad_decimate == 1.0);
+    kt_project_release(&p);
+    KT_ASSERT_STATUS(KT_ERR_PARSE, kt_project_read_string("{\"synth\": {},\n \"track\": {\"quad_decimate\": 0.5}, "
+                                                          "\"characters\": [\"builtin:tall\"]}", "p.json", ".", &p));
+    KT_ASSERT(strstr(kt_status_detail(), "p.json:2:") && strstr(kt_status_detail(), "quad_decimate"));
+    KT_ASSERT_STATUS(KT_ERR_PARSE, kt_project_read_string("{\"synth\": {\"large_tags\": 3}, "
+                                                          "\"characters\": [\"builtin:tall\"]}", "p.json", ".", &p));
+    KT_ASSERT(strstr(kt_status_detail(), "large_tags"));
 }
 
 KT_TEST_MAIN(actor_matches_the_truth, second_run_skips_every_stage, editing_an_input_reruns_downstream_only,
