@@ -676,7 +676,9 @@ static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
                 kt_pipeline__grab_thumbnails(vid, prefix, 2, &got) != KT_OK)
                 KT_LOG_WARN("report: no thumbnails of camera %zu: %s", c, kt_status_detail());
             for (size_t i = 0; i < got && nthumb < 8; ++i, ++nthumb) {
-                snprintf(thumb_paths[nthumb], KT_PATH_MAX, "%s%zu.png", prefix, i);
+                /* prefix is an output path that fitted KT_PATH_MAX; a longer one is cut. */
+                if (snprintf(thumb_paths[nthumb], KT_PATH_MAX, "%s%zu.png", prefix, i) >= KT_PATH_MAX)
+                    KT_LOG_WARN("report: thumbnail path of camera %zu is too long", c);
                 snprintf(thumb_caps[nthumb], sizeof thumb_caps[nthumb], "camera %zu, overlay frame %zu of 2", c, i + 1);
                 thumbs[nthumb].path = thumb_paths[nthumb];
                 thumbs[nthumb].caption = thumb_caps[nthumb];
