@@ -130,7 +130,7 @@ kt_status kt_pipeline__synth_cameras(const kt_project *p, const kt_motion *m, kt
  * as each segment carries flat, a printed tag being 10/8 of its black square: 9-10 cm on
  * the trunk and thighs, 8 cm on the upper arms, 7 cm on the head, shanks and the backs of
  * the hands, 6.5 cm on the forearms (two cuffs share the segment), 6 cm on the instep,
- * 5 cm on the heel. About 30 px and more at 3.2 m with 1280 px over 64 deg. */
+ * 5 cm on the heel: 25-40 px at 3.2 m in the demo's 1280x960 cameras (49 deg). */
 static const double kt__large_sizes[KT_SAMPLE_MARKERSET_TAG_COUNT] = {
     0.09, 0.09, 0.09, 0.09, 0.10, 0.10, 0.09, 0.09,  /* pelvis, spine, chest, upper chest */
     0.07, 0.07, 0.07, 0.07,                          /* head */
