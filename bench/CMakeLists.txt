@@ -30,6 +30,8 @@ target_link_libraries(bench_ik_chain PRIVATE kt_bench_kdl)
 kt_bench(bench_retarget retarget.c)
 target_link_libraries(bench_retarget PRIVATE kt_retarget kt_datasets kt_capture)
 target_compile_definitions(bench_retarget PRIVATE KT_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+kt_bench(bench_track track.c)
+target_link_libraries(bench_track PRIVATE kt_datasets kt_capture)
 
 # PASS_REGULAR_EXPRESSION alone would ignore the exit code, so a script runs the
 # benchmark, checks both, and prints a marker the regular expression looks for.
@@ -49,4 +51,6 @@ if(KT_BUILD_TESTS)
   kt_bench_smoke(bench/retarget_smoke bench_retarget
                  "retarget: actor [0-9]+ fps, retarget [0-9]+ fps, constraints cost [0-9]+(\\.[0-9]+)?x the transfer"
                  --frames 120)
+  kt_bench_smoke(bench/track_smoke bench_track
+                 "track speedup vs full-frame apriltag: [0-9]+(\\.[0-9]+)?x at [0-9]+(\\.[0-9]+)?% recall" --seconds 0.5)
 endif()
