@@ -66,8 +66,8 @@ KT_TEST(demo_runs_the_pipeline_and_reuses_it)
     KT_ASSERT(strstr(buf, "tag position error mean") && strstr(buf, "joint angles RMS"));
     KT_ASSERT(strstr(buf, "tall") && strstr(buf, "stocky") && strstr(buf, "foot sliding"));
     KT_ASSERT(strstr(buf, "6 ran, 0 up to date"));
-    /* The figures (docs/pipeline.md, "The demo's figures"): measured 90.1 % tracked, tag
-     * error 3.7 mm, joint angles 5.81 deg, hands/feet 1.27 cm, 8 contacts on each character;
+    /* The figures (docs/pipeline.md, "The demo's figures"): measured 90.2 % tracked, tag
+     * error 3.0 mm, joint angles 5.83 deg, hands/feet 1.33 cm, 8 contacts on each character;
      * the bounds leave ~25 %. Aim: 100 %, a few mm, a few degrees, 1-2 cm. */
     double tracked = 1e9, tag_mm = 1e9, joint_deg = 1e9, eff_cm = 1e9;
     const char *t = strstr(buf, "tracking:");
@@ -80,7 +80,7 @@ KT_TEST(demo_runs_the_pipeline_and_reuses_it)
     printf("aim vs measured: tracked 100 / %.1f %%, tag error 3 / %.1f mm, joint angles 3 / %.2f deg, "
            "hands/feet 1.5 / %.2f cm\n", tracked, tag_mm, joint_deg, eff_cm);
     KT_ASSERT(tracked > 85.0);
-    KT_ASSERT(tag_mm < 4.6);
+    KT_ASSERT(tag_mm < 3.8);
     KT_ASSERT(joint_deg < 7.3);
     KT_ASSERT(eff_cm < 1.6);
     for (const char *c = buf; (c = strstr(c, "contact solve (")) != NULL; ++c) {

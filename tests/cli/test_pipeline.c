@@ -47,7 +47,7 @@ static void setup(int *kt__failed)
     kt_project_release(&p);
     KT_ASSERT(r.ran == 4 && r.skipped == 0); /* synth, track, actor, retarget:tall */
     /* Aim: every tag in view all the time and a contact on every foot plant (the walk has
-     * four in 1.6 s on each foot); measured 90.1 % (the hands' tags are never decoded) and
+     * four in 1.6 s on each foot); measured 90.2 % (the hands' tags are never decoded) and
      * 8 contacts. */
     printf("figures: tracked %.1f %% (aim 100 %%), contacts %zu (aim 8), foot sliding %.1f -> %.2f mm\n",
            100.0 * r.figures.tracked_fraction, r.figures.contacts[0], r.figures.sliding_before_mm[0],
@@ -59,9 +59,9 @@ static void setup(int *kt__failed)
 }
 
 /* Bounds: measured on the demo's take (4 diagonal cameras at 1280x960 on a 3.2 m circle,
- * 1.6 s walk, large tags, full-resolution quads, noise 2): tag error 3.7 mm mean,
- * joint-angle RMS over the tagged bones 5.81 deg (5.62 deg without twist, 8.89 deg over all
- * joints; worst leftLowerArm 14.5 deg), hands/feet 1.27 cm mean; the bounds leave ~25 % for
+ * 1.6 s walk, large tags, full-resolution quads, noise 2): tag error 3.0 mm mean,
+ * joint-angle RMS over the tagged bones 5.83 deg (5.64 deg without twist, 8.87 deg over all
+ * joints; worst leftLowerArm 14.2 deg), hands/feet 1.33 cm mean; the bounds leave ~25 % for
  * other machines' codec rounding. The aim is a few mm, a few degrees and 1-2 cm: the trunk's,
  * head's and legs' tags are within a millimetre and those joints within about a degree, but
  * the forearms' and feet's tags are mostly seen by one camera at a time and the hands' never
@@ -81,7 +81,7 @@ KT_TEST(actor_matches_the_truth)
            a.joint_swing_rms_deg, a.joint_all_rms_deg, a.worst_joint, a.worst_joint_rms_deg);
     printf("aim vs measured: tag error 3 mm / %.1f mm, joint angles 3 deg / %.2f deg, hands/feet 1.5 cm / %.2f cm\n",
            a.tag_error_mm, a.joint_rms_deg, a.effector_mean_cm);
-    KT_ASSERT(a.tag_error_mm < 4.6);
+    KT_ASSERT(a.tag_error_mm < 3.8);
     KT_ASSERT(a.joint_rms_deg < 7.3);
     KT_ASSERT(a.joint_swing_rms_deg <= a.joint_rms_deg + 1e-9);
     KT_ASSERT(a.joint_all_rms_deg < 11.0);
