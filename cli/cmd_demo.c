@@ -1,5 +1,5 @@
 /* cli/cmd_demo.c: `kinetag demo`, the main job end to end on built-in data: renders the
- * built-in walk wearing the default markerset in two cameras of the default rig, runs the
+ * built-in walk wearing the built-in markerset (large tags) in four cameras, runs the
  * whole pipeline onto both built-in characters and prints the accuracy against the ground
  * truth the renderer knows exactly. */
 #include <stdio.h>
@@ -13,19 +13,29 @@
 #include "core/log.h"
 
 #define KT__DEMO_DIR "kinetag-demo"
+/* The demo's capture (docs/pipeline.md, "The demo's capture"): four cameras on the
+ * diagonals of a 3.2 m circle at 1280x960 (4:3: a 38 deg vertical field holds the standing
+ * body, and the narrower horizontal one gives tags more pixels than 16:9 would), the built-in
+ * markerset with its large tags, and a take short enough (1.6 s, about two metres of walk)
+ * to stay in every camera's view. */
+#define KT__DEMO_SECONDS 1.6
+#define KT__DEMO_CAMERAS 4
+#define KT__DEMO_WIDTH 1280
+#define KT__DEMO_HEIGHT 960
 
 static void kt__demo_help(FILE *out)
 {
     fprintf(out,
             "usage: kinetag demo [-o DIR] [--force] [-q] [-v]\n"
             "\n"
-            "Renders the built-in walk (2 s at 30 fps) wearing the default 36-tag markerset, seen by\n"
-            "2 cameras (960x540) of the default rig, then runs the whole pipeline: tracking, actor\n"
-            "calibration and solve, retargeting onto the built-in 'tall' and 'stocky' characters\n"
-            "(glTF) and the HTML report. Prints the accuracy against the ground truth: tag position\n"
-            "error (mm), joint-angle RMS (degrees) and hand/foot error (cm) of the solved actor, and\n"
-            "foot sliding before/after the contact solve on each character. Takes about a minute on\n"
-            "2 cores; a second run reuses what is up to date.\n"
+            "Renders the built-in walk (1.6 s at 30 fps) wearing the built-in 36-tag markerset with\n"
+            "large tags (5-10 cm), seen by 4 cameras (1280x960, 49 deg) on the diagonals of a 3.2 m\n"
+            "circle, then runs the whole pipeline: tracking, actor calibration and solve,\n"
+            "retargeting onto the built-in 'tall' and 'stocky' characters (glTF) and the HTML\n"
+            "report. Prints the accuracy against the ground truth: tag position error (mm),\n"
+            "joint-angle RMS (degrees) and hand/foot error (cm) of the solved actor, and foot\n"
+            "sliding before/after the contact solve on each character. Takes about 45 s of CPU\n"
+            "(one to two minutes on 2 busy cores); a second run reuses what is up to date.\n"
             "\n"
             "options:\n"
             "  -o, --output DIR  output folder (default: ./" KT__DEMO_DIR ")\n"
@@ -52,12 +62,16 @@ static kt_status kt__demo_project(kt_project *p)
     snprintf(p->name, sizeof p->name, "demo_walk");
     p->has_synth = 1;
     p->synth_motion = strdup("builtin:walk");
-    p->synth_seconds = 2.0;
-    p->synth_cameras = 2;
-    p->synth_width = 960;
-    p->synth_height = 540;
+    p->synth_seconds = KT__DEMO_SECONDS;
+    p->synth_cameras = KT__DEMO_CAMERAS;
+    p->synth_width = KT__DEMO_WIDTH;
+    p->synth_height = KT__DEMO_HEIGHT;
+    p->synth_large_tags = 1;
     p->synth_noise = 2.0;
     p->synth_seed = 7;
+    /* Quads on the full-resolution image: the hands' and feet's tags are 15-25 px, which
+     * the default half-resolution quad search misses (docs/pipeline.md). */
+    p->quad_decimate = 1.0;
     p->overlay = 1; /* the report's thumbnails come from the overlay videos */
     p->character_count = 2;
     p->characters[0] = strdup("builtin:tall");
@@ -98,8 +112,8 @@ int kt_cmd_demo(int argc, char **argv)
     if (s == KT_OK) {
         const kt_pipeline_figures *f = &res.figures;
         /* The results are the demo's output: printed on stdout, not through the log. */
-        printf("kinetag demo: built-in walk, %zu frames at %g Hz, 2 cameras 960x540, 36 tags\n", f->frames,
-               f->frame_rate);
+        printf("kinetag demo: built-in walk, %zu frames at %g Hz, %d cameras %dx%d, 36 large tags\n", f->frames,
+               f->frame_rate, KT__DEMO_CAMERAS, KT__DEMO_WIDTH, KT__DEMO_HEIGHT);
         printf("  stages: %zu ran, %zu up to date; wall time %.1f s\n", res.ran, res.skipped, kt__now() - t0);
         printf("  tracking:   %.1f %% of tag-frames tracked; tag position error mean %.1f mm, p95 %.1f mm\n",
                100.0 * f->tracked_fraction, acc.tag_error_mm, acc.tag_error_p95_mm);
