@@ -64,8 +64,9 @@ static int kt__store(const kt_arg_spec *spec, const kt_arg_option *o, const char
     return -1;
 }
 
-int kt_args_parse(const kt_arg_spec *spec, int argc, char **argv, const char **positional,
-                  size_t *positional_count)
+/* The parse itself, into positional[argc]. */
+static int kt__args_parse(const kt_arg_spec *spec, int argc, char **argv, const char **positional,
+                          size_t *positional_count)
 {
     size_t npos = 0;
     int only_positional = 0;
@@ -123,4 +124,24 @@ int kt_args_parse(const kt_arg_spec *spec, int argc, char **argv, const char **p
                                   positional[spec->max_positional]);
     *positional_count = npos;
     return -1;
+}
+
+int kt_args_parse(const kt_arg_spec *spec, int argc, char **argv, const char ***positional,
+                  size_t *positional_count)
+{
+    *positional = NULL;
+    *positional_count = 0;
+    const char **pos = calloc((size_t)(argc > 0 ? argc : 0) + 1, sizeof *pos);
+    if (!pos) {
+        fprintf(stderr, "kinetag %s: out of memory\n", spec->command);
+        return KT_EXIT_FAILURE;
+    }
+    int rc = kt__args_parse(spec, argc, argv, pos, positional_count);
+    if (rc >= 0) {
+        free(pos);
+        *positional_count = 0;
+        return rc;
+    }
+    *positional = pos;
+    return rc;
 }

@@ -45,11 +45,12 @@ typedef struct kt_arg_spec {
 } kt_arg_spec;
 
 /* Parses argv[1..argc) (argv[0] is the command's name). -h/--help prints the help to stdout;
- * -q/--quiet and -v/--verbose set the log level (cli/cli.h). Positional arguments are stored
- * in positional[0..*positional_count) (the array needs argc entries). Returns -1 when the
- * command should go on, else the exit code to return now: KT_EXIT_OK after --help,
- * KT_EXIT_USAGE after a usage error (already printed). */
-int kt_args_parse(const kt_arg_spec *spec, int argc, char **argv, const char **positional,
+ * -q/--quiet and -v/--verbose set the log level (cli/cli.h). Returns -1 when the command
+ * should go on: then *positional is a malloc'd array of the positional arguments (borrowed
+ * from argv; *positional_count of them, NULL-terminated) that the caller frees. Else it
+ * returns the exit code to return now, *positional NULL: KT_EXIT_OK after --help,
+ * KT_EXIT_USAGE after a usage error (already printed), KT_EXIT_FAILURE out of memory. */
+int kt_args_parse(const kt_arg_spec *spec, int argc, char **argv, const char ***positional,
                   size_t *positional_count);
 
 #ifdef __cplusplus

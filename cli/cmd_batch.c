@@ -245,12 +245,10 @@ int kt_cmd_batch(int argc, char **argv)
         {0, "take", KT_ARG_INT, &take},   {0, "force", KT_ARG_FLAG, &force},
     };
     const kt_arg_spec spec = {"batch", options, sizeof options / sizeof options[0], 1, 1, kt__batch_help};
-    const char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    if (!pos)
-        return KT_EXIT_FAILURE;
+    const char **pos = NULL;
     size_t npos = 0;
-    int rc = kt_args_parse(&spec, argc, argv, pos, &npos);
-    const char *manifest = pos[0];
+    int rc = kt_args_parse(&spec, argc, argv, &pos, &npos);
+    const char *manifest = pos ? pos[0] : NULL;
     free(pos);
     if (rc >= 0)
         return rc;

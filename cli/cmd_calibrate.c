@@ -155,11 +155,9 @@ int kt_cmd_calibrate(int argc, char **argv)
     };
     const kt_arg_spec spec = {"calibrate", options, sizeof options / sizeof options[0], 1, (size_t)-1,
                               kt__calibrate_help};
-    const char **inputs = calloc((size_t)argc + 1, sizeof *inputs);
-    if (!inputs)
-        return KT_EXIT_FAILURE;
+    const char **inputs = NULL;
     size_t n = 0;
-    int rc = kt_args_parse(&spec, argc, argv, inputs, &n);
+    int rc = kt_args_parse(&spec, argc, argv, &inputs, &n);
     if (rc < 0) {
         kt_calib_board parsed;
         if (!board)

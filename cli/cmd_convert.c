@@ -110,15 +110,11 @@ int kt_cmd_convert(int argc, char **argv)
         {0, "rate", KT_ARG_DOUBLE, &rate},
     };
     const kt_arg_spec spec = {"convert", options, sizeof options / sizeof options[0], 2, 3, kt__convert_help};
-    const char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    if (!pos)
-        return KT_EXIT_FAILURE;
+    const char **pos = NULL;
     size_t npos = 0;
-    int rc = kt_args_parse(&spec, argc, argv, pos, &npos);
-    if (rc >= 0) {
-        free(pos);
+    int rc = kt_args_parse(&spec, argc, argv, &pos, &npos);
+    if (rc >= 0)
         return rc;
-    }
     const char *asf_path = NULL, *in = pos[0], *out = pos[npos - 1];
     if (npos == 3) {
         asf_path = pos[0];

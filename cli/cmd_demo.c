@@ -90,11 +90,12 @@ int kt_cmd_demo(int argc, char **argv)
         {0, "force", KT_ARG_FLAG, &force},
     };
     const kt_arg_spec spec = {"demo", options, sizeof options / sizeof options[0], 0, 0, kt__demo_help};
-    const char *pos[1];
+    const char **pos = NULL;
     size_t npos = 0;
-    int rc = kt_args_parse(&spec, argc, argv, pos, &npos);
+    int rc = kt_args_parse(&spec, argc, argv, &pos, &npos);
     if (rc >= 0)
         return rc;
+    free(pos); /* the demo takes no positional argument */
     if (!out) {
         out = KT__DEMO_DIR;
         KT_LOG_INFO("demo: writing into ./%s (choose another folder with -o DIR)", out);

@@ -358,15 +358,11 @@ int kt_cmd_inspect(int argc, char **argv)
     };
     const kt_arg_spec spec = {"inspect", options, sizeof options / sizeof options[0], 1, (size_t)argc,
                               kt__inspect_help};
-    const char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    if (!pos)
-        return KT_EXIT_FAILURE;
+    const char **pos = NULL;
     size_t npos = 0;
-    int rc = kt_args_parse(&spec, argc, argv, pos, &npos);
-    if (rc >= 0) {
-        free(pos);
+    int rc = kt_args_parse(&spec, argc, argv, &pos, &npos);
+    if (rc >= 0)
         return rc;
-    }
     if (scale < 0.0 || scale > 1e3) {
         free(pos);
         return kt_cli_usage_error("inspect", "--scale %g: expected metres per file unit in (0, 1000]", scale);

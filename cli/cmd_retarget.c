@@ -104,15 +104,11 @@ int kt_cmd_retarget(int argc, char **argv)
     };
     const kt_arg_spec spec = {"retarget", options, sizeof options / sizeof options[0], 1, (size_t)argc,
                               kt__retarget_help};
-    const char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    if (!pos)
-        return KT_EXIT_FAILURE;
+    const char **pos = NULL;
     size_t npos = 0;
-    int rc = kt_args_parse(&spec, argc, argv, pos, &npos);
-    if (rc >= 0) {
-        free(pos);
+    int rc = kt_args_parse(&spec, argc, argv, &pos, &npos);
+    if (rc >= 0)
         return rc;
-    }
     double deg = 0.0, mm = 0.0;
     if (!character)
         rc = kt_cli_usage_error("retarget", "--character CHAR.glb is required");

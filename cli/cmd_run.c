@@ -44,12 +44,10 @@ int kt_cmd_run(int argc, char **argv)
     };
     const kt_arg_spec spec = {"run", options, sizeof options / sizeof options[0], 1, 1, kt__run_help};
     const char *pos[2] = {NULL, NULL};
-    const char **posv = calloc((size_t)argc + 1, sizeof *posv);
-    if (!posv)
-        return KT_EXIT_FAILURE;
+    const char **posv = NULL;
     size_t npos = 0;
-    int rc = kt_args_parse(&spec, argc, argv, posv, &npos);
-    pos[0] = posv[0];
+    int rc = kt_args_parse(&spec, argc, argv, &posv, &npos);
+    pos[0] = posv ? posv[0] : NULL;
     free(posv);
     if (rc >= 0)
         return rc;

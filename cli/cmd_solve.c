@@ -197,16 +197,16 @@ int kt_cmd_solve(int argc, char **argv)
     };
     const kt_arg_spec spec = {"solve", options, sizeof options / sizeof options[0], 1, 1, kt__solve_help};
     char **args = calloc((size_t)argc + 1, sizeof *args), **store = calloc((size_t)argc + 1, sizeof *store);
-    const char **pos = calloc((size_t)argc + 1, sizeof *pos);
+    const char **pos = NULL;
     int rc = -1;
-    if (!args || !store || !pos)
+    if (!args || !store)
         rc = KT_EXIT_FAILURE;
     size_t npos = 0;
     int nargs = argc;
     if (rc < 0) {
         memcpy(args, argv, (size_t)argc * sizeof *args);
         kt__rewrite_calibrate(&nargs, args, store);
-        rc = kt_args_parse(&spec, nargs, args, pos, &npos);
+        rc = kt_args_parse(&spec, nargs, args, &pos, &npos);
     }
     const char *in = rc < 0 ? pos[0] : NULL;
     kt_xform world_from_file = kt_xform_identity();

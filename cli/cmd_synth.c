@@ -56,12 +56,10 @@ int kt_cmd_synth(int argc, char **argv)
         {0, "blur", KT_ARG_INT, &blur},
     };
     const kt_arg_spec spec = {"synth", options, sizeof options / sizeof options[0], 1, 1, kt__synth_help};
-    const char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    if (!pos)
-        return KT_EXIT_FAILURE;
+    const char **pos = NULL;
     size_t npos = 0;
-    int rc = kt_args_parse(&spec, argc, argv, pos, &npos);
-    const char *motion = pos[0];
+    int rc = kt_args_parse(&spec, argc, argv, &pos, &npos);
+    const char *motion = pos ? pos[0] : NULL;
     free(pos);
     if (rc >= 0)
         return rc;

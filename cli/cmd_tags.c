@@ -170,11 +170,9 @@ int kt_cmd_tags(int argc, char **argv)
         {'o', "output", KT_ARG_STRING, &out},
     };
     const kt_arg_spec spec = {"tags", options, sizeof options / sizeof options[0], 0, 0, kt__tags_help};
-    const char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    if (!pos)
-        return KT_EXIT_FAILURE;
+    const char **pos = NULL;
     size_t npos = 0;
-    int rc = kt_args_parse(&spec, argc, argv, pos, &npos);
+    int rc = kt_args_parse(&spec, argc, argv, &pos, &npos);
     free(pos);
     if (rc >= 0)
         return rc;

@@ -49,15 +49,11 @@ int kt_cmd_track(int argc, char **argv)
      * the positional argument that follows it, matched here in order. */
     const kt_arg_spec spec = {"track", options, sizeof options / sizeof options[0], 0, KT_ARG_LIST_MAX,
                               kt__track_help};
-    const char **pos = calloc((size_t)argc + 1, sizeof *pos);
-    if (!pos)
-        return KT_EXIT_FAILURE;
+    const char **pos = NULL;
     size_t npos = 0;
-    int rc = kt_args_parse(&spec, argc, argv, pos, &npos);
-    if (rc >= 0) {
-        free(pos);
+    int rc = kt_args_parse(&spec, argc, argv, &pos, &npos);
+    if (rc >= 0)
         return rc;
-    }
     kt_track_job job;
     memset(&job, 0, sizeof job);
     rc = -1;
