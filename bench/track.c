@@ -12,8 +12,9 @@
  * Recall: tag-views (frame, id) the tracker finds among those full-frame detection finds.
  * Agreement: of those, the fraction whose corners match within 0.01 px.
  *
- * Usage: bench_track [--seconds S] (default 3) [--coarse D] [--interval N] [--no-recall]: the
- * tracker's coarse_decimate, full_frame_interval and no_recall options (defaults otherwise).
+ * Usage: bench_track [--seconds S] (default 3) [--coarse D] [--interval N] [--pad-px P]
+ * [--pad-fraction F] [--no-recall]: the tracker's coarse_decimate, full_frame_interval,
+ * roi_pad_px, roi_pad_fraction and no_recall options (defaults otherwise).
  */
 #include <math.h>
 #include <stdio.h>
@@ -50,20 +51,24 @@ static double cpu_now(void)
 
 int main(int argc, char **argv)
 {
-    double seconds = 3.0, coarse = 0.0;
+    double seconds = 3.0, coarse = 0.0, pad_px = 0.0, pad_fraction = 0.0;
     int no_recall = 0, interval = 0;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
             seconds = atof(argv[++i]);
         else if (strcmp(argv[i], "--coarse") == 0 && i + 1 < argc)
             coarse = atof(argv[++i]);
+        else if (strcmp(argv[i], "--pad-px") == 0 && i + 1 < argc)
+            pad_px = atof(argv[++i]);
+        else if (strcmp(argv[i], "--pad-fraction") == 0 && i + 1 < argc)
+            pad_fraction = atof(argv[++i]);
         else if (strcmp(argv[i], "--interval") == 0 && i + 1 < argc)
             interval = atoi(argv[++i]);
         else if (strcmp(argv[i], "--no-recall") == 0)
             no_recall = 1;
         else {
             fprintf(stderr, "usage: bench_track [--seconds S] [--coarse DECIMATE (negative: off)] "
-                            "[--interval FULL_FRAME_INTERVAL] [--no-recall]\n");
+                            "[--interval FULL_FRAME_INTERVAL] [--pad-px PX] [--pad-fraction F] [--no-recall]\n");
             return 2;
         }
     }
@@ -129,6 +134,8 @@ int main(int argc, char **argv)
     to.coarse_decimate = coarse;
     to.no_recall = no_recall;
     to.full_frame_interval = interval;
+    to.roi_pad_px = pad_px;
+    to.roi_pad_fraction = pad_fraction;
     kt_tag_tracker *trk = NULL;
     if (kt_tag_detector_create(&dopt, &det) != KT_OK || kt_tag_tracker_create(fx.ms, &fx.cams[0], &to, &trk) != KT_OK)
         return fail("detectors");

@@ -345,7 +345,10 @@ kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, siz
     int full = c->o->full_frame_only || c->frames_since_full + 1 >= c->o->full_frame_interval;
     if (!full) {
         nb = kt__predict_boxes(c, k, &area);
-        full = nb == 0 || area > c->o->roi_max_area;
+        /* With nothing tracked the recall searches (memory, coarse pass) look for tags
+         * coming back and the periodic pass finds the rest: a full pass on every empty
+         * frame would cost most when there is least to find. */
+        full = (nb == 0 && (c->o->no_recall || c->rep.full_frame_passes == 0)) || area > c->o->roi_max_area;
     }
     kt_status s = KT_OK;
     if (!full) {
