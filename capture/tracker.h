@@ -51,14 +51,14 @@ extern "C" {
 #endif
 
 #define KT_TRACKER_MAX_CAMERAS 32 /* KT_TRIANGULATE_VIEWS_MAX */
-#define KT_TRACKER_FULL_FRAME_INTERVAL_DEFAULT 10
+#define KT_TRACKER_FULL_FRAME_INTERVAL_DEFAULT 7
 #define KT_TRACKER_ROI_PAD_PX_DEFAULT 24.0
 #define KT_TRACKER_ROI_PAD_FRACTION_DEFAULT 0.5
 #define KT_TRACKER_ROI_MAX_AREA_DEFAULT 0.5
 #define KT_TRACKER_CONTINUITY_FRAMES_DEFAULT 5
 #define KT_TRACKER_VIEW_AGREEMENT_DEFAULT 0.5 /* rad */
 #define KT_TRACKER_RECALL_FRAMES_DEFAULT 10
-#define KT_TRACKER_COARSE_DECIMATE_DEFAULT 8.0
+#define KT_TRACKER_COARSE_DECIMATE_DEFAULT (-1.0) /* off (see coarse_decimate) */
 
 /* One camera: its video and its calibration. */
 typedef struct kt_track_camera {
@@ -102,9 +102,12 @@ typedef struct kt_tracker_options {
     /* Recall searches between full-frame passes (tracker_recall.c): tags lost at most
      * recall_frames camera frames ago are searched around their last place (0:
      * KT_TRACKER_RECALL_FRAMES_DEFAULT; negative: not), tags on the bone of a found tag
-     * where that tag's single-view pose puts them, and tags a coarse full-frame pass at
-     * quad decimation coarse_decimate finds (0: KT_TRACKER_COARSE_DECIMATE_DEFAULT;
-     * negative: no coarse pass). no_recall nonzero turns all of them off. */
+     * where that tag's single-view pose puts them (when it faces the camera), and tags a
+     * coarse full-frame pass at quad decimation coarse_decimate finds (0:
+     * KT_TRACKER_COARSE_DECIMATE_DEFAULT, off: at decimation 8 it cost a quarter of the
+     * tracker's time on bench_track's clip and found no tag the other searches missed,
+     * while the tags entering view are too small for it; negative: off; >= 1: on).
+     * no_recall nonzero turns all of them off. */
     int no_recall;
     int recall_frames;
     double coarse_decimate;

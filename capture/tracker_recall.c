@@ -11,10 +11,12 @@
  *   - body structure: a tag on the same bone as a tag found in this frame sits at a fixed
  *     pose relative to it (capture/markerset.h), so the found tag's single-view pose
  *     (both IPPE solutions, capture/tag_pose.h, as the planar ambiguity is not settled
- *     from one view) places it; the region covers both predictions;
+ *     from one view) places it; the region covers both predictions (of those facing the
+ *     camera: most of a limb's tags are on its far side);
  *   - a coarse full-frame pass at high quad decimation (cost ~ 1 / decimation^2 of the
- *     quad stage), whose detections are only proposals: every region is detected again at
- *     the tracker's own decimation so the corners are those region tracking gives.
+ *     quad stage; off by default, tracker.h), whose detections are only proposals: every
+ *     region is detected again at the tracker's own decimation so the corners are those
+ *     region tracking gives.
  * Regions are merged and each is detected once; only ids not found yet are added.
  */
 #include <math.h>
@@ -47,6 +49,17 @@ static size_t kt__from_bone(const kt__trk_cam *c, size_t ta, const kt_tag_detect
     kt_xform a_from_b = kt_xform_mul(kt_xform_inverse(c->ms->tags[ta].pose), c->ms->tags[t].pose);
     kt_vec3 corners[4];
     kt_markerset_tag_corners(kt_markerset_tag_size(c->ms, t), corners);
+    /* A tag whose printed face turns away from the camera in both solutions cannot be
+     * decoded, and at any time most of a limb's tags are on its far side (the body
+     * structure search spent most of the recall regions on them). */
+    int facing = 0;
+    for (size_t s = 0; s < r.count && s < 2; ++s) {
+        kt_xform cam_from_b = kt_xform_mul(r.solutions[s].camera_from_tag, a_from_b);
+        kt_vec3 normal = kt_quat_rotate(cam_from_b.q, kt_vec3_make(0, 0, 1));
+        facing |= kt_vec3_dot(normal, cam_from_b.t) < 0.0;
+    }
+    if (!facing)
+        return 0;
     size_t n = 0;
     for (size_t s = 0; s < r.count && s < 2; ++s) {
         kt_xform cam_from_b = kt_xform_mul(r.solutions[s].camera_from_tag, a_from_b);
