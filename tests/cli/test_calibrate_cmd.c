@@ -87,10 +87,10 @@ KT_TEST(failures_keep_the_existing_camera)
     KT_ASSERT(kt_run(args) == 3);
     KT_ASSERT(strstr(kt_run_out, "notes.jpg") != NULL);
     /* The board is in none of the images (OpenCV's board has 9x6 inner corners, not 7x5):
-     * exit 3 saying how many frames showed it. */
+     * exit 3 saying it was in none of the 13. */
     snprintf(args, sizeof args, "calibrate --board chessboard:7x5:0.025 -o '%s' " IMAGES, cam_path);
     KT_ASSERT(kt_run(args) == 3);
-    KT_ASSERT(strstr(kt_run_out, "found in 0 of 13") != NULL);
+    KT_ASSERT(strstr(kt_run_out, "not found in any of the 13 frames") != NULL);
     /* Usage errors: exit 2. */
     snprintf(args, sizeof args, "calibrate -o '%s' " IMAGES, cam_path);
     KT_ASSERT(kt_run(args) == 2);
