@@ -52,7 +52,10 @@ static const fault_command kt__commands[] = {
      "solve " SHARED "/opensim/subject01_walk1.trc --markerset " GAIT
      " --frame opensim --height 1.8 --calibrate 10 --save-markerset @O/m.json --report @O/r.csv -o @O/a.bvh",
      {"a.bvh", "r.csv", "m.json"}, 16 * 1024},
-    {"demo", "demo -o @O", {"demo_frames.csv"}, 4 * 1024},
+    /* The pipeline's commands write many files, each atomically; retarget is the stage whose
+     * one output (the character with its clip) takes longest to make. */
+    {"retarget", "retarget " SHARED "/bvh/131_01.bvh --character " SHARED "/gltf/CesiumMan.glb -o @O/r.glb", {"r.glb"},
+     4 * 1024},
     {"tags", "tags --ids 0-5 --size 0.05 --dpi 150 -o @O/t.png", {"t.png"}, 1024},
 };
 #define KT__COMMAND_COUNT (sizeof kt__commands / sizeof kt__commands[0])
