@@ -387,7 +387,7 @@ static kt_status kt__retarget_one(kt__run *r, size_t k, const char *glb, const c
                 r->names[k], rep.contacts, rep.sliding_before_mm, rep.sliding_after_mm, rep.sliding_speed_before,
                 rep.sliding_speed_after, glb);
     json_t *root = json_pack("{s:s, s:s, s:i, s:f, s:i, s:i, s:{s:f, s:f, s:f}, s:{s:f, s:f, s:f}, s:{s:f, s:f, "
-                             "s:f}, s:i, s:f}",
+                             "s:f}, s:i}",
                              "character", r->names[k], "clip", rep.name, "frames", (json_int_t)rep.frames,
                              "frame_rate", rep.frame_rate, "bones_mapped", (json_int_t)rep.bones_mapped, "contacts",
                              (json_int_t)rep.contacts, "before", "sliding_max_mm", rep.sliding_before_mm,
@@ -396,7 +396,8 @@ static kt_status kt__retarget_one(kt__run *r, size_t k, const char *glb, const c
                              "sliding_speed_cm_s", rep.sliding_speed_after, "penetration_mm",
                              rep.penetration_after_mm, "direction_deg", "mean", rep.direction_mean_deg, "p95",
                              rep.direction_p95_deg, "max", rep.direction_max_deg, "unreachable_frames",
-                             (json_int_t)rep.unreachable_frames, "seconds", rep.seconds);
+                             (json_int_t)rep.unreachable_frames);
+    /* No times in files: the same inputs give the same bytes (times go to the console). */
     return root ? kt_pipeline__write_json(fig, root) : kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory", fig);
 }
 
@@ -538,9 +539,8 @@ static kt_status kt__summary(kt__run *r, const kt_pipeline_figures *fg)
     }
     json_object_set_new(root, "characters", chars);
     for (size_t i = 0; i < r->res->stage_count; ++i)
-        json_array_append_new(stages, json_pack("{s:s, s:s, s:f}", "stage", r->res->stages[i].name, "state",
-                                                r->res->stages[i].state == KT_STAGE_RAN ? "ran" : "skipped",
-                                                "seconds", r->res->stages[i].seconds));
+        json_array_append_new(stages, json_pack("{s:s, s:s}", "stage", r->res->stages[i].name, "state",
+                                                r->res->stages[i].state == KT_STAGE_RAN ? "ran" : "skipped"));
     json_object_set_new(root, "stages", stages);
     return kt_pipeline__write_json(kt__path(r, path, "summary.json"), root);
 }
