@@ -74,9 +74,7 @@ add_subdirectory(solver)
 add_subdirectory(capture)
 add_subdirectory(datasets)
 add_subdirectory(retarget)
-if(NOT KT_FUZZ)
-  add_subdirectory(cli)
-endif()
+add_subdirectory(cli) # the fuzzing build needs its libraries too (tests/cli/fuzz_project.c)
 
 include(cmake/install.cmake)
 
