@@ -21,6 +21,14 @@ option(KT_FUZZ "Build the libFuzzer harnesses (clang) instead of the tests; impl
 if(KT_SANITIZE)
   # -O1 keeps the sanitized suite fast enough to run in full on every CI run.
   add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # The C++ shims instantiate Ceres' autodiff Jets on Eigen vectors. Sanitized as the C code is,
+  # every Jet temporary gets stack redzones and every element access Eigen's range assertion
+  # (no NDEBUG in this Debug build), and the Ceres solves ran 12x slower than released code
+  # (actor calibration of the OpenSim walk: 60 s against 5 s). In C++ only: -O2, no Eigen
+  # assertions and no stack redzones (heap, global and UB checks stay): 13 s. The C code,
+  # where the project's own buffers live, keeps every check and its assert()s.
+  add_compile_definitions($<$<COMPILE_LANGUAGE:CXX>:EIGEN_NO_DEBUG>)
+  add_compile_options($<$<COMPILE_LANGUAGE:CXX>:-O2> $<$<COMPILE_LANGUAGE:CXX>:--param=asan-stack=0>)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
