@@ -14,6 +14,7 @@ packages=(
   libtinygltf-dev nlohmann-json3-dev libstb-dev # datasets/gltf_write.cc: glTF export
   chromium                             # tests/cli/test_report.c: opens the HTML report headless (SwiftShader WebGL)
   valgrind                             # tests/: the "valgrind" ctest label
+  ffmpeg                               # tests/capture: remuxes test video with dropped and repeated frames (VFR)
 )
 
 missing=()
