@@ -43,12 +43,12 @@ foreach(src ${KT_TEST_SOURCES})
 endforeach()
 
 # valgrind (label "valgrind", scripts/run-tests.sh runs it on the optimised build): no leak
-# that is definitely, indirectly or possibly lost, no invalid read or write. The kinetag
-# binary itself cannot run under valgrind 3.19 here: it loads OpenCV's videoio, whose
-# libavcodec pulls libjxl and libhwy, and libhwy's load-time initialiser executes RDTSCP,
-# which this valgrind does not decode on a host whose CPUID hides it (docs/robustness.md).
-# So valgrind runs the executables that link no OpenCV: the fuzz replays of every reader
-# (bad input) and the units under convert, inspect, solve and demo.
+# that is definitely, indirectly or possibly lost, no invalid read or write, in the fuzz
+# replays of every reader (bad input), the units under convert, inspect, solve and demo, and
+# the kinetag binary running the demo's pipeline on a small take (valgrind/run). kinetag
+# loads OpenCV's videoio, whose libavcodec pulls Highway (libhwy), whose load-time
+# initialiser executes RDTSCP, which valgrind 3.19 does not decode on this virtual CPU:
+# valgrind/run preloads tests/valgrind/hwy_timer_stub.c in its place (docs/robustness.md).
 find_program(KT_VALGRIND_EXECUTABLE valgrind)
 set(KT_VALGRIND_ARGS --leak-check=full --errors-for-leak-kinds=definite,indirect,possible --error-exitcode=1 -q)
 if(KT_VALGRIND_EXECUTABLE AND NOT KT_SANITIZE AND NOT KT_FUZZ)
@@ -58,6 +58,16 @@ if(KT_VALGRIND_EXECUTABLE AND NOT KT_SANITIZE AND NOT KT_FUZZ)
     add_test(NAME valgrind/${unit} COMMAND ${KT_VALGRIND_EXECUTABLE} ${KT_VALGRIND_ARGS} $<TARGET_FILE:test_${unit}>)
     set_tests_properties(valgrind/${unit} PROPERTIES LABELS "valgrind" TIMEOUT 900)
   endforeach()
+  # The whole demo (4 cameras at 1280x960) would take hours under valgrind: its pipeline runs
+  # here on 2 cameras at 640x360 for 0.5 s (every stage: synth, track, actor, retarget, report).
+  add_library(kt_valgrind_hwy_timer_stub MODULE valgrind/hwy_timer_stub.c)
+  kt_project_target(kt_valgrind_hwy_timer_stub)
+  add_test(NAME valgrind/run
+           COMMAND ${KT_VALGRIND_EXECUTABLE} ${KT_VALGRIND_ARGS} $<TARGET_FILE:kinetag> run
+                   ${CMAKE_CURRENT_SOURCE_DIR}/valgrind/take.json -o ${CMAKE_CURRENT_BINARY_DIR}/tmp/valgrind-run
+                   --force -q)
+  set_tests_properties(valgrind/run PROPERTIES LABELS "valgrind" TIMEOUT 1800
+                       ENVIRONMENT "LD_PRELOAD=$<TARGET_FILE:kt_valgrind_hwy_timer_stub>")
 endif()
 
 # Fuzz harnesses: tests/<module>/fuzz_<unit>.c define LLVMFuzzerTestOneInput. Their header
