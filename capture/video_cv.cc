@@ -6,6 +6,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 #include <new>
 #include <string>
@@ -23,8 +24,10 @@ struct kt_video_reader {
     std::string path;
     kt_video_info info;
     cv::Mat frame, gray;
-    size_t next;      // index of the frame the next read returns
-    double last_time; // container timestamp of the last frame read, -1 before any
+    size_t next;        // index of the frame the next read returns
+    double last_time;   // timestamp returned for the last frame read, -1 before any
+    double stamp_time;  // the last container timestamp read (seconds) ...
+    size_t stamp_index; // ... and its frame index; SIZE_MAX before any
 };
 
 struct kt_video_writer {
@@ -149,6 +152,8 @@ extern "C" kt_status kt_video_open(const char *path, kt_video_reader **out)
         r->path = path;
         r->next = 0;
         r->last_time = -1.0;
+        r->stamp_time = 0.0;
+        r->stamp_index = SIZE_MAX;
         // FFmpeg decodes nearly every container; OpenCV's own MJPEG reader covers builds
         // without it. CAP_ANY would also try GStreamer and image sequences, which print
         // exceptions to stderr for every file they do not recognise.
@@ -200,9 +205,13 @@ extern "C" kt_status kt_video_read_gray(kt_video_reader *r, kt_image *img, doubl
     return guarded(r->path.c_str(), [&]() -> kt_status {
         size_t index = r->next;
         if (!r->cap.read(r->frame) || r->frame.empty()) {
-            // The container's count is an estimate for some backends (FFmpeg derives it from
-            // the duration), so a failure at its last frame is the end, not an error.
-            if (r->info.frame_count == 0 || index + 1 >= r->info.frame_count) {
+            // The container's count is an estimate for some backends: FFmpeg derives it
+            // from the duration, which for a variable-rate file with dropped frames counts
+            // slots of the stated rate, not frames. So a failure at its last frame, or
+            // after a frame stamped in the last slot, is the end, not an error.
+            const double rate = r->info.frame_rate, count = (double)r->info.frame_count;
+            bool last_slot = rate > 0.0 && r->last_time >= 0.0 && r->last_time * rate + 1.5 >= count;
+            if (r->info.frame_count == 0 || index + 1 >= r->info.frame_count || last_slot) {
                 *end = 1;
                 return KT_OK;
             }
@@ -222,14 +231,26 @@ extern "C" kt_status kt_video_read_gray(kt_video_reader *r, kt_image *img, doubl
                            r->path.c_str(), index, g->cols, g->rows, g->type(), img->width, img->height);
         for (int y = 0; y < g->rows; ++y)
             std::memcpy(img->buf + (size_t)y * img->stride, g->ptr<unsigned char>(y), (size_t)g->cols);
-        // Container timestamps where they increase; some backends report 0 or repeat.
+        // The container's timestamp as it is, even when it repeats or goes back: a camera
+        // that sends a frame twice stamps it twice, and the tracker's clock must see that
+        // to ignore it (kt_track_clock_place); replacing it with frame / rate would place
+        // the repeat on the next slot and shift every later frame by one. A backend without
+        // timestamps reports 0 (FFmpeg for packets without PTS): such frames are put one
+        // stated interval per frame after the last stamped one (frame / rate if none was).
         double ms = r->cap.get(cv::CAP_PROP_POS_MSEC);
+        const double rate = r->info.frame_rate;
         double t;
-        if (std::isfinite(ms) && ms >= 0.0 && (index == 0 || ms * 1e-3 > r->last_time) &&
-            !(index > 0 && ms == 0.0))
+        if (std::isfinite(ms) && ms >= 0.0 && !(index > 0 && ms == 0.0)) {
             t = ms * 1e-3;
-        else
-            t = r->info.frame_rate > 0.0 ? (double)index / r->info.frame_rate : 0.0;
+            r->stamp_time = t;
+            r->stamp_index = index;
+        } else if (rate <= 0.0) {
+            t = 0.0;
+        } else if (r->stamp_index != SIZE_MAX && index > r->stamp_index) {
+            t = r->stamp_time + (double)(index - r->stamp_index) / rate;
+        } else {
+            t = (double)index / rate;
+        }
         r->last_time = t;
         if (time_s)
             *time_s = t;
@@ -251,6 +272,7 @@ extern "C" kt_status kt_video_seek(kt_video_reader *r, size_t frame)
             return kt_fail(KT_ERR_DEPENDENCY, "%s: the backend cannot seek to frame %zu", r->path.c_str(), frame);
         r->next = frame;
         r->last_time = -1.0;
+        r->stamp_index = SIZE_MAX;
         return KT_OK;
     });
 }
