@@ -2,8 +2,11 @@
  * capture/video_cv.cc).
  *
  * Reading (FFmpeg, else OpenCV's own MJPEG reader) decodes frame after frame into a caller-owned gray kt_image (capture/image.h):
- * colour frames go through OpenCV's BGR -> gray weights. Timestamps come from the
- * container (CAP_PROP_POS_MSEC) where it gives increasing ones, else frame / rate.
+ * colour frames go through OpenCV's BGR -> gray weights. Timestamps are the
+ * container's (CAP_PROP_POS_MSEC, relative to the stream's start), also when they repeat
+ * or go back (a frame sent twice); a frame without one (the backend reports 0 after the
+ * first) gets the last stamped time plus one stated interval per frame, frame / rate when
+ * none was stamped.
  *
  * Writing is atomic in the sense of core/atomic_file.h: OpenCV writes into a temporary
  * ".<stem>.<pid>-<n>.tmp<ext>" in the target's folder (the extension is kept because
@@ -55,7 +58,9 @@ kt_video_info kt_video_reader_info(const kt_video_reader *r);
  * KT_ERR_INVALID_ARG otherwise) as gray. *time_s (optional) gets its timestamp in
  * seconds. At the end of the video *end is set to 1, img and *time_s untouched, KT_OK.
  * A frame that fails to decode before the container's last frame is KT_ERR_PARSE
- * naming the file and the frame index (0-based), not a silent end. */
+ * naming the file and the frame index (0-based), not a silent end; the last frame is the
+ * count's, or one stamped in the last slot of count frames at the stated rate (FFmpeg's
+ * count comes from the duration, so a variable-rate file with drops holds fewer). */
 kt_status kt_video_read_gray(kt_video_reader *r, kt_image *img, double *time_s, int *end);
 
 /* Positions the reader so the next read returns frame `frame` (0-based).
