@@ -12,8 +12,13 @@
  *            timestamp jitter.
  * ffprobe confirms the PTS; the reader must return them; the tracker must give one slot
  * per capture frame (61), empty slots at the drops, the repeats counted and ignored, and
- * positions matching the truth of the same frame (a shift by one frame is 3-4 cm here,
- * several times the one-camera error).
+ * positions matching the truth of the same frame: in the image, where a one-frame shift
+ * is 6-18 px against ~0.1 px of tracking error (in 3D a single view's depth error, up to
+ * ~4 cm for these 20-35 px tags, is as large as the walk's 4 cm per frame). Frame 5's
+ * repeat comes before any drop on purpose: with the old reader (frame / rate for a repeated
+ * PTS) it took slot 6 and frames 6-8 moved one slot on, yet the counts (4 dropped, 2
+ * duplicated) and the set of filled slots came out right; only the timestamps and the
+ * positions showed it.
  *
  * Why these ffmpeg 5.1 options: `-filter_complex` with select (drops) and a second select
  * of the repeated frames, offset, merged back by `interleave` (which orders by PTS);
