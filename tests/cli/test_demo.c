@@ -1,5 +1,6 @@
 /* tests/cli/test_demo.c: the real kinetag binary: global flags, exit codes, and the demo
  * (the main job: the whole pipeline on the built-in capture) with its outputs. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -7,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "cli/pipeline.h"
 #include "tests/kt_test.h"
 
 /* Runs `kinetag ARGS` with stdout and stderr captured into out (NUL-terminated);
@@ -83,10 +85,31 @@ KT_TEST(demo_runs_the_pipeline_and_reuses_it)
     KT_ASSERT(tag_mm < 3.8);
     KT_ASSERT(joint_deg < 7.3);
     KT_ASSERT(eff_cm < 1.6);
-    for (const char *c = buf; (c = strstr(c, "contact solve (")) != NULL; ++c) {
+    /* a contact on every foot plant (the walk has four in 1.6 s on each foot): measured 8 */
+    size_t characters = 0;
+    for (const char *c = buf; (c = strstr(c, " mm after the contact solve (")) != NULL; ++c, ++characters) {
+        const char *line = c;
+        while (line > buf && line[-1] != '\n')
+            --line;
+        char name[64] = "";
         size_t n = 0;
-        KT_ASSERT(sscanf(c, "contact solve (%zu contacts)", &n) == 1 && n >= 7);
+        double before = NAN, after = NAN;
+        KT_ASSERT(sscanf(line, " %63s foot sliding %lf mm before, %lf mm after the contact solve (%zu contacts)",
+                         name, &before, &after, &n) == 4);
+        KT_ASSERT_MSG(n >= 7 && after < 1.0, "%s: %zu contacts, sliding %.2f mm after", name, n, after);
     }
+    KT_ASSERT(characters == 2);
+    /* The same figures read back from the output folder (cli/pipeline.h), and those the
+     * console leaves out: measured 8.87 deg over all joints (worst leftLowerArm 14.2 deg) and
+     * 5.64 deg without twist. */
+    kt_pipeline_accuracy a;
+    KT_ASSERT_OK(kt_pipeline_accuracy_measure(dir, &a));
+    printf("accuracy: %zu frames; joint angles without twist %.2f deg, all joints %.2f deg, worst %s %.1f deg\n",
+           a.frames, a.joint_swing_rms_deg, a.joint_all_rms_deg, a.worst_joint, a.worst_joint_rms_deg);
+    KT_ASSERT(a.frames == 49);
+    KT_ASSERT_NEAR(a.joint_rms_deg, joint_deg, 0.01);
+    KT_ASSERT(a.joint_swing_rms_deg <= a.joint_rms_deg + 1e-9);
+    KT_ASSERT(a.joint_all_rms_deg < 11.0);
     static const char *const outputs[] = {"synth/cam0.avi", "synth/cam3.avi", "synth/truth.json", "tracks",
                                           "tracks.trc", "actor.bvh", "actor_markerset.json", "tall.glb",
                                           "stocky.glb", "report.html", "summary.json"};

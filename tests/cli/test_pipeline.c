@@ -1,7 +1,7 @@
-/* tests/cli/test_pipeline.c: the whole chain on a rendered take (issue "retarget"): render,
- * track, calibrate the actor, solve, retarget onto the built-in characters, and compare the
- * actor with the ground truth; then the stamps: a second run skips every stage, and changing
- * one input or option re-runs only what depends on it. */
+/* tests/cli/test_pipeline.c: the pipeline library (cli/pipeline.h) on a small rendered take:
+ * render, track, calibrate the actor, solve, retarget; then the stamps: a second run skips
+ * every stage, and changing one input or option re-runs only what depends on it. The actor's
+ * accuracy against the truth on the demo's take is tests/cli/test_demo.c's. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,16 +15,19 @@
 static char dir[512];
 static int made = 0;
 
-static void demo_like(kt_project *p)
+/* A small take (2 cameras at 960x540, 0.8 s, the demo's large tags): the stamps do not depend
+ * on the take's size. The demo's own take, and its accuracy against the truth, is
+ * tests/cli/test_demo.c's. */
+static void small_take(kt_project *p)
 {
     kt_project_defaults(p);
     snprintf(p->name, sizeof p->name, "walk");
     p->has_synth = 1;
     p->synth_motion = strdup("builtin:walk");
-    p->synth_seconds = 1.6;
-    p->synth_cameras = 4;
-    p->synth_width = 1280;
-    p->synth_height = 960;
+    p->synth_seconds = 0.8;
+    p->synth_cameras = 2;
+    p->synth_width = 960;
+    p->synth_height = 540;
     p->synth_large_tags = 1;
     p->quad_decimate = 1.0;
     p->synth_noise = 2.0;
@@ -41,51 +44,18 @@ static void setup(int *kt__failed)
     made = -1;
     snprintf(dir, sizeof dir, "%s/pipeline-%ld", KT_TEST_TMP, (long)getpid());
     kt_project p;
-    demo_like(&p);
+    small_take(&p);
     kt_pipeline_result r;
     KT_ASSERT_OK(kt_pipeline_run(&p, dir, NULL, &r));
     kt_project_release(&p);
     KT_ASSERT(r.ran == 4 && r.skipped == 0); /* synth, track, actor, retarget:tall */
-    /* Aim: every tag in view all the time and a contact on every foot plant (the walk has
-     * four in 1.6 s on each foot); measured 90.2 % (the hands' tags are never decoded) and
-     * 8 contacts. */
-    printf("figures: tracked %.1f %% (aim 100 %%), contacts %zu (aim 8), foot sliding %.1f -> %.2f mm\n",
+    printf("small take: tracked %.1f %%, contacts %zu, foot sliding %.1f -> %.2f mm\n",
            100.0 * r.figures.tracked_fraction, r.figures.contacts[0], r.figures.sliding_before_mm[0],
            r.figures.sliding_after_mm[0]);
-    KT_ASSERT(r.figures.tracked_fraction > 0.85);
-    KT_ASSERT(r.figures.contacts[0] >= 7);
-    KT_ASSERT(r.figures.sliding_after_mm[0] < 1.0);
+    /* measured 45.9 % (the hands' and many limb tags are too small at 960x540) and 1 contact */
+    KT_ASSERT(r.figures.tracked_fraction > 0.35);
+    KT_ASSERT(r.figures.contacts[0] >= 1 && r.figures.sliding_after_mm[0] < 1.0);
     made = 1;
-}
-
-/* Bounds: measured on the demo's take (4 diagonal cameras at 1280x960 on a 3.2 m circle,
- * 1.6 s walk, large tags, full-resolution quads, noise 2): tag error 3.0 mm mean,
- * joint-angle RMS over the tagged bones 5.83 deg (5.64 deg without twist, 8.87 deg over all
- * joints; worst leftLowerArm 14.2 deg), hands/feet 1.33 cm mean; the bounds leave ~25 % for
- * other machines' codec rounding. The aim is a few mm, a few degrees and 1-2 cm: the trunk's,
- * head's and legs' tags are within a millimetre and those joints within about a degree, but
- * the forearms' and feet's tags are mostly seen by one camera at a time and the hands' never
- * decode, so forearms and hands carry 10-15 deg (docs/pipeline.md). */
-KT_TEST(actor_matches_the_truth)
-{
-    setup(kt__failed);
-    if (made <= 0)
-        return;
-    kt_pipeline_accuracy a;
-    KT_ASSERT_OK(kt_pipeline_accuracy_measure(dir, &a));
-    printf("accuracy: %zu frames; tag error mean %.1f mm p95 %.1f mm; joint angles RMS %.2f deg; hands/feet mean "
-           "%.2f cm max %.2f cm\n",
-           a.frames, a.tag_error_mm, a.tag_error_p95_mm, a.joint_rms_deg, a.effector_mean_cm, a.effector_max_cm);
-    KT_ASSERT(a.frames == 49);
-    printf("accuracy: joint angles without twist %.2f deg, all joints %.2f deg, worst %s %.1f deg\n",
-           a.joint_swing_rms_deg, a.joint_all_rms_deg, a.worst_joint, a.worst_joint_rms_deg);
-    printf("aim vs measured: tag error 3 mm / %.1f mm, joint angles 3 deg / %.2f deg, hands/feet 1.5 cm / %.2f cm\n",
-           a.tag_error_mm, a.joint_rms_deg, a.effector_mean_cm);
-    KT_ASSERT(a.tag_error_mm < 3.8);
-    KT_ASSERT(a.joint_rms_deg < 7.3);
-    KT_ASSERT(a.joint_swing_rms_deg <= a.joint_rms_deg + 1e-9);
-    KT_ASSERT(a.joint_all_rms_deg < 11.0);
-    KT_ASSERT(a.effector_mean_cm < 1.6);
 }
 
 static int stage_state(const kt_pipeline_result *r, const char *name)
@@ -102,7 +72,7 @@ KT_TEST(second_run_skips_every_stage)
     if (made <= 0)
         return;
     kt_project p;
-    demo_like(&p);
+    small_take(&p);
     kt_pipeline_result r;
     KT_ASSERT_OK(kt_pipeline_run(&p, dir, NULL, &r));
     KT_ASSERT(r.ran == 0 && r.skipped == 4);
@@ -193,5 +163,5 @@ KT_TEST(project_errors_point_into_the_file)
     KT_ASSERT(strstr(kt_status_detail(), "large_tags"));
 }
 
-KT_TEST_MAIN(actor_matches_the_truth, second_run_skips_every_stage, editing_an_input_reruns_downstream_only,
+KT_TEST_MAIN(second_run_skips_every_stage, editing_an_input_reruns_downstream_only,
              project_errors_point_into_the_file)
