@@ -7,10 +7,18 @@
  *    video's length beyond the tracks themselves (4 tags x frames x one sample).
  * 2. --jobs N parallel `kinetag convert` processes (each a 2751-frame BVH to TRC) on
  *    however many cores there are; all must exit 0.
- * The smoke ctest runs 20 s of video and 8 jobs; the documented full run is
+ * 3. --batch B: `kinetag batch -j B` over B takes of real work (bench/load_batch.h: render
+ *    --take-seconds of the built-in walk or wave, track, solve the actor, retarget), then the
+ *    same B takes with -j 1 (the peer); every take must be "ok" in the table and its outputs
+ *    must read back valid. Prints wall time, takes per minute, each take's time and the peak
+ *    memory of the batch process tree, and the -j 1 / -j B wall ratio.
+ * --seconds 0 leaves out part 1. The smoke ctest runs 20 s of video, 8 jobs and a batch of 8
+ * takes of 0.5 s; the documented full run is
  *   build/bench/bench_load --seconds 3600 --every 300 --kinetag build/kinetag --jobs 8 \
- *       --data ../shared/data --dir /tmp/kt-load
- * Last line: "load: N frames tracked at F fps, peak memory M MiB, J of J jobs completed". */
+ *       --batch 8 --take-seconds 1 --data ../shared/data --dir /tmp/kt-load
+ * Last line: "load: N frames tracked at F fps, peak memory M MiB, J of J jobs completed" and,
+ * with --batch B, ", B of B batch takes completed at -j B in W s, X.XXx faster than -j 1,
+ * batch memory P MiB (tree PSS), largest process Q MiB". */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -22,6 +30,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "bench/load_batch.h"
 #include "capture/detect.h"
 #include "capture/image.h"
 #include "capture/markerset.h"
@@ -142,35 +151,15 @@ static size_t kt__parallel_jobs(const char *kinetag, const char *data, const cha
     return completed;
 }
 
-int main(int argc, char **argv)
+/* Part 1: makes the video, tracks it and prints the figures; 0 on failure (printed). */
+static int kt__track_part(const char *dir, double seconds, double every, double rate, size_t *out_frames,
+                          double *out_took)
 {
-    double seconds = 20.0, every = 5.0, rate = 30.0;
-    int jobs = 8;
-    const char *dir = "/tmp/kt-load", *kinetag = NULL, *data = NULL;
-    for (int i = 1; i + 1 < argc; i += 2) {
-        if (!strcmp(argv[i], "--seconds"))
-            seconds = atof(argv[i + 1]);
-        else if (!strcmp(argv[i], "--every"))
-            every = atof(argv[i + 1]);
-        else if (!strcmp(argv[i], "--jobs"))
-            jobs = atoi(argv[i + 1]);
-        else if (!strcmp(argv[i], "--dir"))
-            dir = argv[i + 1];
-        else if (!strcmp(argv[i], "--kinetag"))
-            kinetag = argv[i + 1];
-        else if (!strcmp(argv[i], "--data"))
-            data = argv[i + 1];
-    }
-    if (!(seconds > 0.0) || !(every > 0.0) || jobs < 0 || jobs > 64 || (jobs && (!kinetag || !data))) {
-        fprintf(stderr, "usage: bench_load [--seconds S] [--every S] [--dir DIR] [--jobs N --kinetag BIN --data DIR]\n");
-        return 2;
-    }
-    mkdir(dir, 0777);
     char video[1024];
     snprintf(video, sizeof video, "%s/load.avi", dir);
     double t0 = kt__now();
     if (!kt__make_video(video, seconds, rate))
-        return 1;
+        return 0;
     struct stat sb;
     stat(video, &sb);
     printf("wrote %s: %.0f s of %dx%d at %.0f fps, %.1f MiB, in %.1f s; peak memory %.1f MiB\n", video, seconds, W, H,
@@ -187,7 +176,7 @@ int main(int argc, char **argv)
     kt_markerset *ms = NULL;
     if (kt_markerset_read_string(ms_json, "load markerset", &ms) != KT_OK) {
         fprintf(stderr, "load: %s\n", kt_status_detail());
-        return 1;
+        return 0;
     }
     kt_track_camera cam;
     memset(&cam, 0, sizeof cam);
@@ -208,12 +197,14 @@ int main(int argc, char **argv)
         fprintf(stderr, "load: tracking: %s\n", kt_status_detail());
         kt_track_report_free(&rep);
         kt_markerset_destroy(ms);
-        return 1;
+        return 0;
     }
     size_t tracked = 0;
     for (size_t i = 0; i < rep.tag_count; ++i)
         tracked += rep.tags[i].frames_tracked;
     const size_t frames = tracks->frame_count;
+    *out_frames = frames;
+    *out_took = took;
     printf("tracked %zu frames x %zu tags in %.1f s: %.1f fps; %.1f %% of tag-frames tracked; tracks %.1f MiB\n",
            frames, tracks->marker_count, took, (double)frames / took,
            100.0 * (double)tracked / (double)(frames * tracks->marker_count),
@@ -222,9 +213,66 @@ int main(int argc, char **argv)
     kt_track_report_free(&rep);
     kt_markerset_destroy(ms);
     remove(video);
+    return 1;
+}
+
+int main(int argc, char **argv)
+{
+    double seconds = 20.0, every = 5.0, rate = 30.0;
+    double take_seconds = 1.0;
+    int jobs = 8, batch = 0;
+    const char *dir = "/tmp/kt-load", *kinetag = NULL, *data = NULL;
+    for (int i = 1; i + 1 < argc; i += 2) {
+        if (!strcmp(argv[i], "--seconds"))
+            seconds = atof(argv[i + 1]);
+        else if (!strcmp(argv[i], "--every"))
+            every = atof(argv[i + 1]);
+        else if (!strcmp(argv[i], "--jobs"))
+            jobs = atoi(argv[i + 1]);
+        else if (!strcmp(argv[i], "--batch"))
+            batch = atoi(argv[i + 1]);
+        else if (!strcmp(argv[i], "--take-seconds"))
+            take_seconds = atof(argv[i + 1]);
+        else if (!strcmp(argv[i], "--dir"))
+            dir = argv[i + 1];
+        else if (!strcmp(argv[i], "--kinetag"))
+            kinetag = argv[i + 1];
+        else if (!strcmp(argv[i], "--data"))
+            data = argv[i + 1];
+    }
+    if (!(seconds >= 0.0) || !(every > 0.0) || jobs < 0 || jobs > 64 || (jobs && (!kinetag || !data)) || batch < 0 ||
+        batch > 64 || (batch && !kinetag) || !(take_seconds > 0.0 && take_seconds <= 60.0)) {
+        fprintf(stderr, "usage: bench_load [--seconds S] [--every S] [--dir DIR] [--jobs N --kinetag BIN --data DIR]\n"
+                        "                  [--batch N --take-seconds S --kinetag BIN]\n");
+        return 2;
+    }
+    mkdir(dir, 0777);
+    size_t frames = 0;
+    double took = 1.0;
+    if (seconds > 0.0 && !kt__track_part(dir, seconds, every, rate, &frames, &took))
+        return 1;
 
     const size_t done = jobs ? kt__parallel_jobs(kinetag, data, dir, jobs) : 0;
-    printf("load: %zu frames tracked at %.1f fps, peak memory %.1f MiB, %zu of %d jobs completed\n", frames,
-           (double)frames / took, kt__peak_mib(), done, jobs);
-    return done == (size_t)jobs ? 0 : 1;
+    int ok = done == (size_t)jobs;
+    char batch_text[256] = "";
+    if (batch) {
+        kt_load_batch_run par, peer;
+        if (!kt_load_batch(kinetag, dir, (size_t)batch, take_seconds, batch, &par) ||
+            !kt_load_batch(kinetag, dir, (size_t)batch, take_seconds, 1, &peer))
+            return 1;
+        printf("batch of %d takes on %ld cores: -j %d %.1f s vs -j 1 %.1f s: %.2fx faster (ideal %ldx); "
+               "largest process %.1f vs %.1f MiB, whole tree %.1f vs %.1f MiB\n",
+               batch, sysconf(_SC_NPROCESSORS_ONLN), batch, par.wall, peer.wall, peer.wall / par.wall,
+               sysconf(_SC_NPROCESSORS_ONLN) < batch ? sysconf(_SC_NPROCESSORS_ONLN) : (long)batch, par.maxrss_mib,
+               peer.maxrss_mib, par.tree_pss_mib, peer.tree_pss_mib);
+        snprintf(batch_text, sizeof batch_text,
+                 ", %zu of %d batch takes completed at -j %d in %.1f s, %.2fx faster than -j 1, batch memory %.1f MiB "
+                 "(tree PSS), largest process %.1f MiB",
+                 par.completed, batch, batch, par.wall, peer.wall / par.wall, par.tree_pss_mib, par.maxrss_mib);
+        ok &= par.exit_code == 0 && peer.exit_code == 0 && par.completed == (size_t)batch &&
+              peer.completed == (size_t)batch;
+    }
+    printf("load: %zu frames tracked at %.1f fps, peak memory %.1f MiB, %zu of %d jobs completed%s\n", frames,
+           (double)frames / took, kt__peak_mib(), done, jobs, batch_text);
+    return ok ? 0 : 1;
 }
