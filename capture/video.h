@@ -9,7 +9,10 @@
  * ".<stem>.<pid>-<n>.tmp<ext>" in the target's folder (the extension is kept because
  * OpenCV chooses the container from it), commit fsyncs it and renames it over the
  * target, abort or any failure removes it. A failed render never leaves a truncated
- * video and never replaces a good one.
+ * video and never replaces a good one. A writer killed before commit leaves its temporary;
+ * the next open of the same target removes every ".<stem>.<pid>-<n>.tmp<ext>" beside it
+ * whose process no longer exists (kill(pid, 0) fails with ESRCH), never one of a live
+ * process or of another target.
  *
  * Codecs: "MJPG" in .avi goes through OpenCV's own Motion-JPEG writer
  * (cv::CAP_OPENCV_MJPEG), which needs no FFmpeg, honours the quality setting and gives

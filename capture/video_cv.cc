@@ -6,11 +6,14 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 #include <new>
 #include <string>
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -96,8 +99,62 @@ std::string lower(std::string s)
     return s;
 }
 
+// Reads a decimal number as printf's %ld / %lu writes it (no sign, no leading zero unless
+// it is 0, at most `max_digits`) from `s` at `*at`; false when there is none.
+bool canonical_number(const std::string &s, size_t *at, size_t max_digits, unsigned long long *value)
+{
+    size_t i = *at;
+    unsigned long long v = 0;
+    while (i < s.size() && s[i] >= '0' && s[i] <= '9' && i - *at < max_digits)
+        v = v * 10 + (unsigned long long)(s[i++] - '0');
+    if (i == *at || (s[*at] == '0' && i - *at > 1) || (i < s.size() && s[i] >= '0' && s[i] <= '9'))
+        return false;
+    *at = i;
+    *value = v;
+    return true;
+}
+
+// Removes the temporaries ".<stem>.<pid>-<n>.tmp<ext>" of this target in `dir` whose writer
+// no longer exists: a writer killed before commit (SIGKILL, power loss) leaves its temporary
+// behind, and its process id is in the name. kill(pid, 0) failing with ESRCH means no such
+// process; any other answer (alive, EPERM: alive under another user) keeps the file, and so
+// does anything not of exactly that form, not a regular file, or this process's own. A dead
+// writer's id reused by a new process only keeps a stale file longer. Best effort: errors
+// leave files in place. Process ids are per PID namespace, so writers sharing the folder from
+// another container would look dead (docs/robustness.md, "Faults").
+void remove_stale_temps(const std::string &dir, const std::string &stem, const std::string &ext)
+{
+    DIR *d = opendir(dir.empty() ? "." : dir.c_str());
+    if (!d)
+        return;
+    const std::string head = "." + stem + ".", tail = ".tmp" + ext;
+    const pid_t self = getpid();
+    while (struct dirent *e = readdir(d)) {
+        const std::string n = e->d_name;
+        if (n.size() <= head.size() + tail.size() || n.compare(0, head.size(), head) != 0)
+            continue;
+        size_t at = head.size();
+        unsigned long long pid = 0, count = 0;
+        if (!canonical_number(n, &at, 10, &pid) || at >= n.size() || n[at] != '-')
+            continue;
+        ++at;
+        if (!canonical_number(n, &at, 20, &count) || n.compare(at, std::string::npos, tail) != 0)
+            continue;
+        if (pid == 0 || pid > (unsigned long long)INT32_MAX || (pid_t)pid == self)
+            continue;
+        if (kill((pid_t)pid, 0) == 0 || errno != ESRCH)
+            continue;
+        const std::string full = dir + n;
+        struct stat sb;
+        if (lstat(full.c_str(), &sb) == 0 && S_ISREG(sb.st_mode))
+            unlink(full.c_str());
+    }
+    closedir(d);
+}
+
 // Reserves a fresh temporary next to `path`, keeping the extension, with O_EXCL so two
-// writers never share one; OpenCV then opens it again and truncates it.
+// writers never share one; OpenCV then opens it again and truncates it. Dead writers'
+// temporaries of the same target go first.
 kt_status reserve_temp(const std::string &path, const std::string &ext, std::string *tmp)
 {
     static std::atomic<unsigned long> counter(0);
@@ -105,6 +162,7 @@ kt_status reserve_temp(const std::string &path, const std::string &ext, std::str
     std::string dir = slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
     std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
     std::string stem = base.substr(0, base.size() - ext.size());
+    remove_stale_temps(dir, stem, ext);
     for (int attempt = 0; attempt < 100; ++attempt) {
         char mid[64];
         std::snprintf(mid, sizeof mid, ".%ld-%lu.tmp", (long)getpid(), counter.fetch_add(1));

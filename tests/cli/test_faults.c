@@ -2,16 +2,20 @@
  *
  * - Killed: each long-ish command is started and SIGKILLed at fixed-seed points spread over
  *   its measured run time; afterwards its output folder may hold only complete outputs
- *   (byte-identical to an uninterrupted run) and the atomic writer's hidden temporaries
- *   (".<name>.XXXXXX.tmp", core/atomic_file.h); the next run completes and removes those.
+ *   (byte-identical to an uninterrupted run), the atomic writer's hidden temporaries
+ *   (".<name>.XXXXXX.tmp", core/atomic_file.h) and the video writer's
+ *   (".<stem>.<pid>-<n>.tmp<ext>", capture/video.h); the next run completes and removes those.
  * - Full disk: the same commands under a file size limit (RLIMIT_FSIZE, as `ulimit -f`)
  *   smaller than their output; main ignores SIGXFSZ, so write() fails with EFBIG and the
  *   command must exit 1 naming the file, leaving no partial output and an earlier output
  *   byte-identical.
  * - Stale temporaries: an unlocked one (its writer died) is removed by the next writer of
- *   the same target, one a live process holds locked is left alone.
+ *   the same target, one a live process holds locked is left alone; a video temporary of a
+ *   process that no longer exists is removed, one of a live process (this test) is kept, and
+ *   so is every name that is not exactly the target's temporary pattern.
  * KT_TEST_QUICK (set by the sanitizer stage of scripts/run-tests.sh) runs 4 kill trials per
  * command instead of 10 and leaves out solve (its calibration takes minutes under ASan). */
+#include <errno.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <stdint.h>
@@ -37,11 +41,13 @@
            "/calib_opencv/left11.jpg " SHARED "/calib_opencv/left12.jpg " SHARED "/calib_opencv/left13.jpg " SHARED \
            "/calib_opencv/left14.jpg"
 
+#define KT__OUTPUTS 8
+
 typedef struct fault_command {
     const char *name;
     const char *args;       /* @O: the output folder */
-    const char *outputs[3]; /* the files it writes in @O */
-    long fsize_limit;       /* bytes allowed under RLIMIT_FSIZE: less than its first output */
+    const char *outputs[KT__OUTPUTS]; /* the files it writes in @O */
+    long fsize_limit; /* bytes allowed under RLIMIT_FSIZE: less than its first output; 0: not in that test */
 } fault_command;
 
 static const fault_command kt__commands[] = {
@@ -57,6 +63,10 @@ static const fault_command kt__commands[] = {
     {"retarget", "retarget " SHARED "/bvh/131_01.bvh --character " SHARED "/gltf/CesiumMan.glb -o @O/r.glb", {"r.glb"},
      4 * 1024},
     {"tags", "tags --ids 0-5 --size 0.05 --dpi 150 -o @O/t.png", {"t.png"}, 1024},
+    /* The one command here writing a video (capture/video.h's temporaries, not the atomic
+     * writer's); not under the size limit: OpenCV's writer gives no errno to report. */
+    {"synth", "synth builtin:walk --seconds 0.5 --size 320x240 --cameras 1 -q -o @O",
+     {"cam0.avi", "cam0.json", "rig.json", "markerset.json", "truth.json", "actor.bvh"}, 0},
 };
 #define KT__COMMAND_COUNT (sizeof kt__commands / sizeof kt__commands[0])
 
@@ -136,21 +146,39 @@ static int kt__wait(pid_t pid, int *signaled)
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
-/* 1 when `name` is an atomic temporary of one of the outputs: ".<output>.XXXXXX.tmp". */
+/* Digits from `p`, at least one; returns the end, NULL when there are none. */
+static const char *kt__digits(const char *p)
+{
+    const char *q = p;
+    while (*q >= '0' && *q <= '9')
+        ++q;
+    return q > p ? q : NULL;
+}
+
+/* 1 when `name` is a temporary of one of the outputs: the atomic writer's
+ * ".<output>.XXXXXX.tmp" (returns 1) or the video writer's ".<stem>.<pid>-<n>.tmp<ext>"
+ * (returns 2). */
 static int kt__is_temp_of(const char *name, const char *const *outputs)
 {
-    for (size_t i = 0; i < 3 && outputs[i]; ++i) {
+    for (size_t i = 0; i < KT__OUTPUTS && outputs[i]; ++i) {
         size_t n = strlen(outputs[i]);
         if (strlen(name) == n + 12 && name[0] == '.' && strncmp(name + 1, outputs[i], n) == 0 && name[n + 1] == '.' &&
             strcmp(name + n + 8, ".tmp") == 0)
             return 1;
+        const char *ext = strrchr(outputs[i], '.');
+        const size_t stem = ext ? (size_t)(ext - outputs[i]) : n;
+        if (!ext || name[0] != '.' || strncmp(name + 1, outputs[i], stem) != 0 || name[stem + 1] != '.')
+            continue;
+        const char *p = kt__digits(name + stem + 2);
+        if (p && *p == '-' && (p = kt__digits(p + 1)) && !strncmp(p, ".tmp", 4) && !strcmp(p + 4, ext))
+            return 2;
     }
     return 0;
 }
 
 /* Checks `dir` holds only complete outputs (equal to ref/) and temporaries; counts them. */
 static int kt__check_folder(const char *dir, const char *ref, const fault_command *c, size_t *complete, size_t *temps,
-                            char *why, size_t why_size)
+                            size_t *video_temps, char *why, size_t why_size)
 {
     DIR *d = opendir(dir);
     if (!d)
@@ -160,12 +188,14 @@ static int kt__check_folder(const char *dir, const char *ref, const fault_comman
     while (ok && (e = readdir(d))) {
         if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
             continue;
-        if (kt__is_temp_of(e->d_name, c->outputs)) {
+        const int temp = kt__is_temp_of(e->d_name, c->outputs);
+        if (temp) {
             ++*temps;
+            *video_temps += temp == 2;
             continue;
         }
         int known = 0;
-        for (size_t i = 0; i < 3 && c->outputs[i]; ++i)
+        for (size_t i = 0; i < KT__OUTPUTS && c->outputs[i]; ++i)
             known |= !strcmp(e->d_name, c->outputs[i]);
         char a[1200], b[1200];
         snprintf(a, sizeof a, "%s/%s", dir, e->d_name);
@@ -222,7 +252,7 @@ KT_TEST(sigkill_leaves_complete_outputs_or_none)
         int rc = kt__wait(kt__spawn(kt__argv(c->args, ref, store, sizeof store), log, 0), &sig);
         const double full = kt__now() - t0;
         KT_ASSERT_MSG(rc == 0, "%s: the uninterrupted run exited %d (signal %d), see %s", c->name, rc, sig, log);
-        size_t killed = 0, complete = 0, temps = 0;
+        size_t killed = 0, complete = 0, temps = 0, video_temps = 0;
         for (int k = 0; k < trials; ++k) {
             /* Spread over the run: trial k in [k, k+1) / trials of its length. */
             const double delay = full * ((double)k + kt__uniform()) / (double)trials;
@@ -234,23 +264,23 @@ KT_TEST(sigkill_leaves_complete_outputs_or_none)
             kt__wait(pid, &sig);
             killed += sig == SIGKILL;
             size_t comp = 0, tmp = 0;
-            KT_ASSERT_MSG(kt__check_folder(out, ref, c, &comp, &tmp, why, sizeof why), "%s, kill at %.3f s: %s",
-                          c->name, delay, why);
+            KT_ASSERT_MSG(kt__check_folder(out, ref, c, &comp, &tmp, &video_temps, why, sizeof why),
+                          "%s, kill at %.3f s: %s", c->name, delay, why);
             complete += comp;
             temps += tmp;
         }
         /* The next run completes, writes the same bytes and removes the stale temporaries. */
         rc = kt__wait(kt__spawn(kt__argv(c->args, out, store, sizeof store), log, 0), &sig);
         KT_ASSERT_MSG(rc == 0, "%s: the run after the kills exited %d, see %s", c->name, rc, log);
-        size_t comp = 0, tmp = 0;
-        KT_ASSERT_MSG(kt__check_folder(out, ref, c, &comp, &tmp, why, sizeof why), "%s after the kills: %s", c->name,
-                      why);
+        size_t comp = 0, tmp = 0, video_left = 0;
+        KT_ASSERT_MSG(kt__check_folder(out, ref, c, &comp, &tmp, &video_left, why, sizeof why),
+                      "%s after the kills: %s", c->name, why);
         size_t n_out = 0;
-        while (n_out < 3 && c->outputs[n_out])
+        while (n_out < KT__OUTPUTS && c->outputs[n_out])
             ++n_out;
-        printf("%-9s run %.2f s; %d kills (%zu before it ended): %zu complete outputs and %zu temporaries seen "
-               "after them; next run: exit 0, %zu of %zu outputs, %zu temporaries left\n",
-               c->name, full, trials, killed, complete, temps, comp, n_out, tmp);
+        printf("%-9s run %.2f s; %d kills (%zu before it ended): %zu complete outputs and %zu temporaries (%zu video) "
+               "seen after them; next run: exit 0, %zu of %zu outputs, %zu temporaries left\n",
+               c->name, full, trials, killed, complete, temps, video_temps, comp, n_out, tmp);
         KT_ASSERT(comp == n_out && tmp == 0);
         KT_ASSERT(killed >= (size_t)trials / 2); /* the points fall inside the run, not after it */
     }
@@ -263,14 +293,14 @@ KT_TEST(file_size_limit_is_a_reported_write_failure)
     static const char sentinel[] = "sentinel: an earlier good output\n";
     for (size_t ci = 0; ci < KT__COMMAND_COUNT; ++ci) {
         const fault_command *c = &kt__commands[ci];
-        if (kt__quick() && !strcmp(c->name, "solve"))
+        if ((kt__quick() && !strcmp(c->name, "solve")) || c->fsize_limit == 0)
             continue;
         snprintf(out, sizeof out, "%s/%s-full", base, c->name);
         mkdir(out, 0777);
         for (int pass = 0; pass < 2; ++pass) {
             kt_files_clear(out);
             size_t sentinels = 0;
-            for (size_t i = 0; pass == 1 && i < 3 && c->outputs[i]; ++i, ++sentinels) {
+            for (size_t i = 0; pass == 1 && i < KT__OUTPUTS && c->outputs[i]; ++i, ++sentinels) {
                 snprintf(path, sizeof path, "%s/%s", out, c->outputs[i]);
                 KT_ASSERT(kt_files_write(path, sentinel, sizeof sentinel - 1));
             }
@@ -298,7 +328,7 @@ KT_TEST(file_size_limit_is_a_reported_write_failure)
                           names_file, says_why);
             size_t n = kt_files_list(out, listing, sizeof listing);
             KT_ASSERT_MSG(n == sentinels, "%s: the output folder holds '%s'", c->name, listing);
-            for (size_t i = 0; pass == 1 && i < 3 && c->outputs[i]; ++i) {
+            for (size_t i = 0; pass == 1 && i < KT__OUTPUTS && c->outputs[i]; ++i) {
                 snprintf(path, sizeof path, "%s/%s", out, c->outputs[i]);
                 KT_ASSERT_MSG(kt_files_holds(path, sentinel), "%s: the earlier %s changed", c->name, c->outputs[i]);
             }
@@ -341,5 +371,53 @@ KT_TEST(stale_temporaries_are_removed_live_ones_kept)
     KT_ASSERT(kt_files_size(o) > 0);
 }
 
+/* Video temporaries carry their writer's process id: one whose process no longer exists is
+ * removed by the next writer of the same video; one of a live process (this test's own id),
+ * another target's, another extension's and names that only resemble the pattern stay. */
+KT_TEST(stale_video_temporaries_of_dead_processes_are_removed)
+{
+    const char *base = kt_run_scratch("faults");
+    char out[600], args[1024];
+    snprintf(out, sizeof out, "%.500s/stale-video", base);
+    mkdir(out, 0777);
+    kt_files_clear(out);
+    /* A process id that existed and is gone: a child that exited and was reaped. */
+    pid_t dead = fork();
+    if (dead == 0)
+        _exit(0);
+    KT_ASSERT(dead > 0);
+    int sig = 0;
+    kt__wait(dead, &sig);
+    KT_ASSERT(kill(dead, 0) == -1 && errno == ESRCH);
+    const long me = (long)getpid();
+    char names[8][96];
+    snprintf(names[0], sizeof names[0], ".cam0.%ld-0.tmp.avi", (long)dead);  /* dead writer: removed */
+    snprintf(names[1], sizeof names[1], ".cam0.%ld-17.tmp.avi", (long)dead); /* its second video: removed */
+    snprintf(names[2], sizeof names[2], ".cam0.%ld-0.tmp.avi", me);          /* live writer: kept */
+    snprintf(names[3], sizeof names[3], ".cam9.%ld-0.tmp.avi", (long)dead);  /* another target: kept */
+    snprintf(names[4], sizeof names[4], ".cam0.%ld-0.tmp.mp4", (long)dead);  /* another extension: kept */
+    snprintf(names[5], sizeof names[5], ".cam0.%ld-0.tmp.avi.bak", (long)dead); /* longer name: kept */
+    snprintf(names[6], sizeof names[6], ".cam0.0%ld-0.tmp.avi", (long)dead); /* not as %%ld writes it: kept */
+    snprintf(names[7], sizeof names[7], "cam0.%ld-0.tmp.avi", (long)dead);   /* not hidden: kept */
+    const int removed[8] = {1, 1, 0, 0, 0, 0, 0, 0};
+    char path[8][720];
+    for (int i = 0; i < 8; ++i) {
+        snprintf(path[i], sizeof path[i], "%.600s/%.96s", out, names[i]);
+        KT_ASSERT(kt_files_write(path[i], "partial", 7));
+    }
+    snprintf(args, sizeof args, "synth builtin:walk --seconds 0.2 --size 160x120 --cameras 1 -q -o %s", out);
+    int rc = kt_run(args);
+    KT_ASSERT_MSG(rc == 0, "%s", kt_run_out);
+    for (int i = 0; i < 8; ++i) {
+        const int gone = !kt_run_exists(path[i]);
+        printf("%-28s %s\n", names[i], gone ? "removed" : "kept");
+        KT_ASSERT_MSG(gone == removed[i], "%s: %s, expected %s", names[i], gone ? "removed" : "kept",
+                      removed[i] ? "removed" : "kept");
+    }
+    char video[700];
+    snprintf(video, sizeof video, "%s/cam0.avi", out);
+    KT_ASSERT(kt_files_size(video) > 0);
+}
+
 KT_TEST_MAIN(sigkill_leaves_complete_outputs_or_none, file_size_limit_is_a_reported_write_failure,
-             stale_temporaries_are_removed_live_ones_kept)
+             stale_temporaries_are_removed_live_ones_kept, stale_video_temporaries_of_dead_processes_are_removed)

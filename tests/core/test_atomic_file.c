@@ -4,8 +4,10 @@
 
 #include <dirent.h>
 #include <errno.h>
+#include <signal.h>
 #include <stdint.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 /* Removes everything inside `dir` (two levels deep is all these tests create). */
@@ -246,6 +248,83 @@ KT_TEST(concurrent_temporaries_are_distinct)
     KT_ASSERT(file_equals(path, "writer 15\n", 10));
 }
 
+/* A child opens `path` through the atomic writer, writes, says so on `ready` and then
+ * waits on `go` (EOF: abort and exit). Returns its pid once its temporary exists. */
+static pid_t start_writer(const char *path, int *go_write)
+{
+    int ready[2], go[2];
+    if (pipe(ready) != 0 || pipe(go) != 0)
+        return -1;
+    pid_t pid = fork();
+    if (pid == 0) {
+        close(ready[0]);
+        close(go[1]);
+        kt_atomic_file *f = NULL;
+        char c = kt_atomic_file_open(path, &f) == KT_OK ? 'y' : 'n';
+        if (f)
+            fputs("partial", kt_atomic_file_stream(f));
+        if (f)
+            fflush(kt_atomic_file_stream(f));
+        if (write(ready[1], &c, 1) != 1)
+            _exit(1);
+        while (read(go[0], &c, 1) > 0)
+            ;
+        kt_atomic_file_abort(f);
+        _exit(0);
+    }
+    close(ready[1]);
+    close(go[0]);
+    char c = 'n';
+    const int ok = pid > 0 && read(ready[0], &c, 1) == 1 && c == 'y';
+    close(ready[0]);
+    *go_write = go[1];
+    return ok ? pid : -1;
+}
+
+/* The stale cleanup of core/atomic_file.h with real processes: the temporary of a writer
+ * SIGKILLed before commit is removed by the next open of the same target; a live writer's
+ * (another process, its record lock held) and another target's dead one are kept. */
+KT_TEST(killed_writers_temporaries_removed_live_ones_kept)
+{
+    char dir[512], path[600], other[600], names[4096];
+    fresh_dir("af_stale", dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/out.json", dir);
+    snprintf(other, sizeof other, "%s/other.json", dir);
+    int go_dead = -1, go_other = -1, go_live = -1, st = 0;
+    /* The live writer first: a writer's open removes the dead temporaries of its target, so
+     * the killed one must start after it (and its open leaves the live one alone). */
+    pid_t live = start_writer(path, &go_live);
+    KT_ASSERT(live > 0);
+    pid_t dead = start_writer(path, &go_dead), dead_other = start_writer(other, &go_other);
+    KT_ASSERT(dead > 0 && dead_other > 0);
+    kill(dead, SIGKILL);
+    kill(dead_other, SIGKILL);
+    KT_ASSERT(waitpid(dead, &st, 0) == dead && WIFSIGNALED(st));
+    KT_ASSERT(waitpid(dead_other, &st, 0) == dead_other && WIFSIGNALED(st));
+    close(go_dead);
+    close(go_other);
+    /* The live writer's temporary and two killed writers'. */
+    KT_ASSERT(list_dir(dir, names, sizeof names) == 3);
+
+    KT_ASSERT_OK(kt_file_write_atomic(path, "new\n", 4));
+    const int after = list_dir(dir, names, sizeof names);
+    printf("after the next write of out.json: %s\n", names);
+    /* out.json, the live writer's temporary, other.json's dead one. */
+    KT_ASSERT(after == 3);
+    KT_ASSERT(file_equals(path, "new\n", 4));
+    int live_tmp = 0, other_tmp = 0;
+    for (char *n = strtok(names, "|"); n; n = strtok(NULL, "|")) {
+        live_tmp += !strncmp(n, ".out.json.", 10);
+        other_tmp += !strncmp(n, ".other.json.", 12);
+    }
+    KT_ASSERT(live_tmp == 1 && other_tmp == 1);
+
+    close(go_live); /* the live writer aborts: its temporary goes with it */
+    KT_ASSERT(waitpid(live, &st, 0) == live && WIFEXITED(st) && WEXITSTATUS(st) == 0);
+    KT_ASSERT_OK(kt_file_write_atomic(other, "o\n", 2));
+    KT_ASSERT(list_dir(dir, names, sizeof names) == 2);
+}
+
 KT_TEST(read_all_whole_files_and_errors)
 {
     char dir[512], path[600];
@@ -284,4 +363,5 @@ KT_TEST(read_all_whole_files_and_errors)
 KT_TEST_MAIN(commit_writes_content, committed_mode_follows_umask, abort_leaves_existing_file_identical,
              commit_onto_directory_fails_cleanly, write_error_fails_commit_and_keeps_old,
              missing_or_bad_folder_fails_cleanly, unwritable_folder_fails_cleanly_when_not_root, writing_twice_replaces,
-             concurrent_temporaries_are_distinct, read_all_whole_files_and_errors)
+             concurrent_temporaries_are_distinct, killed_writers_temporaries_removed_live_ones_kept,
+             read_all_whole_files_and_errors)
