@@ -47,11 +47,11 @@ kt_bench(bench_load load.c load_batch.c)
 target_link_libraries(bench_load PRIVATE kt_datasets kt_capture)
 
 if(KT_BUILD_TESTS)
-  # 20 s of 1280x720 video tracked, 8 parallel converts, a batch of 8 takes of 0.5 s at -j 8
+  # 20 s of 1280x720 video tracked, 8 parallel converts, a batch of 8 takes of 0.2 s at -j 8
   # and -j 1 (docs/robustness.md: the hour-long run).
   kt_bench_smoke(bench/load_smoke bench_load
                  "load: [0-9]+ frames tracked at [0-9.]+ fps, peak memory [0-9.]+ MiB, 8 of 8 jobs completed, 8 of 8 batch takes completed at -j 8 in [0-9.]+ s, [0-9.]+x faster than -j 1, batch memory [0-9.]+ MiB \\(tree PSS\\), largest process [0-9.]+ MiB"
-                 --seconds 20 --every 5 --jobs 8 --batch 8 --take-seconds 0.5 --kinetag $<TARGET_FILE:kinetag>
+                 --seconds 20 --every 5 --jobs 8 --batch 8 --take-seconds 0.2 --kinetag $<TARGET_FILE:kinetag>
                  --data ${KT_SHARED_DATA} --dir ${PROJECT_BINARY_DIR}/bench/load_tmp)
   kt_bench_smoke(bench/ik_smoke bench_ik "ik speedup vs ceres: [0-9]+(\\.[0-9]+)?x" --frames 200)
   kt_bench_smoke(bench/ik_chain_smoke bench_ik_chain

@@ -13,7 +13,7 @@
  *    must read back valid. Prints wall time, takes per minute, each take's time and the peak
  *    memory of the batch process tree, and the -j 1 / -j B wall ratio.
  * --seconds 0 leaves out part 1. The smoke ctest runs 20 s of video, 8 jobs and a batch of 8
- * takes of 0.5 s; the documented full run is
+ * takes of 0.2 s; the documented full run is
  *   build/bench/bench_load --seconds 3600 --every 300 --kinetag build/kinetag --jobs 8 \
  *       --batch 8 --take-seconds 1 --data ../shared/data --dir /tmp/kt-load
  * Last line: "load: N frames tracked at F fps, peak memory M MiB, J of J jobs completed" and,
