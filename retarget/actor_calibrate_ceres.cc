@@ -9,6 +9,7 @@
 #include <ceres/rotation.h>
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -293,9 +294,26 @@ kt_status run(kt__calib_problem *p)
     google::SetStderrLogging(google::GLOG_FATAL);
     const kt_skeleton *s = p->skel;
     const size_t np = s->param_count;
-    std::vector<double> scales_store(p->group_count ? p->group_count : 1, 1.0);
+    // Every non-eliminated parameter block (the scales, then each item's offset and
+    // rotation, in the items' order) lives in this one array, so their addresses ascend in
+    // that order. Ceres orders the blocks of an elimination group by address (a
+    // ParameterBlockOrdering group is a std::set<double *>), and that order is the order of
+    // the reduced camera-like system its dense Cholesky factors: with the scales in a
+    // vector of their own, wherever malloc put it before or after the items (which depends
+    // on what the process allocated and freed earlier, e.g. the tracker's threads in
+    // `kinetag demo`), the sums ran in another order and the calibrated actor changed in
+    // the 11th digit. The pose blocks (group 0) are one array already, frame after frame.
+    const size_t ns_store = p->group_count ? p->group_count : 1;
+    constexpr size_t kItemStride = 7; // t[3] q[4]
+    std::vector<double> store(ns_store + kItemStride * p->item_count, 1.0);
     for (size_t g = 0; g < p->group_count; ++g)
-        scales_store[g] = p->scales[g];
+        store[g] = p->scales[g];
+    auto item_t = [&](size_t i) { return store.data() + ns_store + kItemStride * i; };
+    auto item_q = [&](size_t i) { return store.data() + ns_store + kItemStride * i + 3; };
+    for (size_t i = 0; i < p->item_count; ++i) {
+        std::copy(p->items[i].t, p->items[i].t + 3, item_t(i));
+        std::copy(p->items[i].q, p->items[i].q + 4, item_q(i));
+    }
 
     PoseManifold pose_manifold(s);
     ceres::EigenQuaternionManifold quat_manifold;
@@ -309,8 +327,8 @@ kt_status run(kt__calib_problem *p)
     po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(po);
-    double *scales = scales_store.data();
-    const int ns = (int)scales_store.size();
+    double *scales = store.data();
+    const int ns = (int)ns_store;
 
     std::vector<std::vector<size_t>> chains(s->joint_count);
     for (size_t j = 0; j < s->joint_count; ++j) {
@@ -327,10 +345,10 @@ kt_status run(kt__calib_problem *p)
         cost->AddParameterBlock((int)np);
         cost->AddParameterBlock(ns);
         cost->AddParameterBlock(3);
-        std::vector<double *> blocks = {p->poses + o.frame * np, scales, it.t};
+        std::vector<double *> blocks = {p->poses + o.frame * np, scales, item_t(o.item)};
         if (it.is_tag) {
             cost->AddParameterBlock(4);
-            blocks.push_back(it.q);
+            blocks.push_back(item_q(o.item));
         }
         cost->SetNumResiduals(it.is_tag && o.has_orientation ? 6 : 3);
         problem.AddResidualBlock(cost, loss.get(), blocks);
@@ -375,21 +393,21 @@ kt_status run(kt__calib_problem *p)
         if (!item_used[i])
             continue;
         if (it.is_tag)
-            problem.SetManifold(it.q, &quat_manifold);
+            problem.SetManifold(item_q(i), &quat_manifold);
         if (it.fixed) {
-            problem.SetParameterBlockConstant(it.t);
+            problem.SetParameterBlockConstant(item_t(i));
             if (it.is_tag)
-                problem.SetParameterBlockConstant(it.q);
+                problem.SetParameterBlockConstant(item_q(i));
             continue;
         }
         auto *tp = new ceres::DynamicAutoDiffCostFunction<VectorPrior, kStride>(
             new VectorPrior{std::vector<double>(it.t0, it.t0 + 3), it.sw_offset});
         tp->AddParameterBlock(3);
         tp->SetNumResiduals(3);
-        problem.AddResidualBlock(tp, nullptr, it.t);
+        problem.AddResidualBlock(tp, nullptr, item_t(i));
         if (it.is_tag) {
             RotationPrior *rp = new RotationPrior{{-it.q0[0], -it.q0[1], -it.q0[2], it.q0[3]}, it.sw_rotation};
-            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPrior, 3, 4>(rp), nullptr, it.q);
+            problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPrior, 3, 4>(rp), nullptr, item_q(i));
         }
     }
 
@@ -403,9 +421,9 @@ kt_status run(kt__calib_problem *p)
     ordering->AddElementToGroup(scales, 1);
     for (size_t i = 0; i < p->item_count; ++i)
         if (item_used[i]) {
-            ordering->AddElementToGroup(p->items[i].t, 1);
+            ordering->AddElementToGroup(item_t(i), 1);
             if (p->items[i].is_tag)
-                ordering->AddElementToGroup(p->items[i].q, 1);
+                ordering->AddElementToGroup(item_q(i), 1);
         }
     so.linear_solver_ordering = ordering;
     /* Powell's dogleg (Nocedal and Wright 2006, sec. 4.1) rather than Levenberg-Marquardt:
@@ -441,7 +459,11 @@ kt_status run(kt__calib_problem *p)
     if (!sum.IsSolutionUsable())
         return kt_fail(KT_ERR_DEPENDENCY, "actor_calibrate: Ceres found no usable solution: %s", sum.message.c_str());
     for (size_t g = 0; g < p->group_count; ++g)
-        p->scales[g] = scales_store[g];
+        p->scales[g] = store[g];
+    for (size_t i = 0; i < p->item_count; ++i) {
+        std::copy(item_t(i), item_t(i) + 3, p->items[i].t);
+        std::copy(item_q(i), item_q(i) + 4, p->items[i].q);
+    }
     return KT_OK;
 }
 

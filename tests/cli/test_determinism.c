@@ -68,7 +68,7 @@ static void kt__expand(const char *in, const char *dir, char *out, size_t size)
 /* Runs `pre kinetag args` (pre: "" or a wrapper command), stderr joined. */
 static int kt__run_with(const char *pre, const char *args)
 {
-    char cmd[8192];
+    char cmd[8192 + 1024];
     snprintf(cmd, sizeof cmd, "%s '%s' %s -q 2>&1", pre, KT_KINETAG_BIN, args);
     FILE *p = popen(cmd, "r");
     if (!p)
