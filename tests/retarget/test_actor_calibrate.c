@@ -419,4 +419,91 @@ KT_TEST(calibrate_tags_exact) { run_case(kt__failed, "tags exact", 0.0, 0, 0); }
 KT_TEST(calibrate_tags_noisy) { run_case(kt__failed, "tags 2 mm / 1 deg", 0.002, 0, 0); }
 KT_TEST(calibrate_markers_noisy) { run_case(kt__failed, "position-only 2 mm", 0.002, 1, 0); }
 
-KT_TEST_MAIN(calibrate_tags_exact, calibrate_tags_noisy, calibrate_markers_noisy)
+/* Where malloc puts the calibration's buffers must not change its result: Ceres orders the
+ * non-eliminated parameter blocks by address (actor_calibrate_ceres.cc), and with the
+ * segment scales in a vector of their own the calibrated actor differed in the 11th digit
+ * whenever earlier allocations left a hole below the items (one of two `kinetag demo`
+ * runs). The second calibration runs with holes of every small size class at the bottom
+ * of the heap; both must give the same bits. */
+#define KT__HOLE_SIZES 64  /* 8 .. 512 bytes */
+#define KT__HOLES_PER_SIZE 64
+
+static kt_status calibrate_walk(const kt_marker_tracks *t, const kt_markerset *ms, kt_markerset **cal,
+                                kt_skeleton **est, kt_actor_calibration *rep)
+{
+    kt_actor_calibrate_options o;
+    memset(&o, 0, sizeof o);
+    o.max_frames = 12;
+    return kt_actor_calibrate(t, ms, &o, cal, est, rep);
+}
+
+KT_TEST(calibrate_same_bits_on_any_heap)
+{
+    kt_skeleton *tmpl = NULL, *est[2] = {NULL, NULL};
+    kt_markerset *nominal = NULL, *truth = NULL, *cal[2] = {NULL, NULL};
+    kt_motion *walk = NULL;
+    kt_marker_tracks *t = NULL;
+    kt_actor_calibration rep[2];
+    KT_ASSERT_OK(kt_humanoid_create(&tmpl));
+    KT_ASSERT_OK(kt_sample_markerset_create(tmpl, &nominal));
+    KT_ASSERT_OK(kt_markerset_clone(nominal, &truth));
+    kt_rng rng = kt_rng_make(20240611);
+    for (size_t i = 0; i < truth->tag_count; ++i)
+        truth->tags[i].pose.t = kt_vec3_madd(truth->tags[i].pose.t, kt_rng_unit_vec3(&rng), 0.02 * kt_rng_uniform(&rng));
+    KT_ASSERT_OK(kt_sample_motion_create(KT_SAMPLE_WALK, tmpl, 30.0, 1.0, &walk));
+    synth_noise nz = {0.002, 1.0 * KT_PI / 180.0, 0.0, 0.0, 0.0, 0, 5};
+    KT_ASSERT_OK(synth_tracks(walk, truth, &nz, &t, NULL));
+
+    KT_ASSERT_OK(calibrate_walk(t, nominal, &cal[0], &est[0], &rep[0]));
+    void **held = malloc(2 * KT__HOLE_SIZES * KT__HOLES_PER_SIZE * sizeof *held);
+    KT_ASSERT(held != NULL);
+    size_t n = 0;
+    unsigned sum = 0;
+    for (size_t k = 0; k < KT__HOLES_PER_SIZE; ++k)
+        for (size_t z = 1; z <= KT__HOLE_SIZES; ++z)
+            for (int pair = 0; pair < 2; ++pair) {
+                unsigned char *b = malloc(8 * z);
+                KT_ASSERT(b != NULL);
+                memset(b, (int)(n & 0xff), 8 * z);
+                held[n++] = b;
+            }
+    for (size_t i = 0; i < n; i += 2) /* every other block: holes that cannot merge */
+        free(held[i]);
+    KT_ASSERT_OK(calibrate_walk(t, nominal, &cal[1], &est[1], &rep[1]));
+    for (size_t i = 1; i < n; i += 2) {
+        sum += ((unsigned char *)held[i])[0];
+        free(held[i]);
+    }
+    free(held);
+    printf("same bits on any heap: %d iterations, RMS %.3f -> %.3f mm (held-block checksum %u)\n", rep[0].iterations,
+           1e3 * rep[0].rms_before, 1e3 * rep[0].rms_after, sum);
+
+    KT_ASSERT(rep[0].iterations == rep[1].iterations);
+    KT_ASSERT(memcmp(rep[0].segment_scale, rep[1].segment_scale, sizeof rep[0].segment_scale) == 0);
+    KT_ASSERT(memcmp(&rep[0].final_cost, &rep[1].final_cost, sizeof rep[0].final_cost) == 0);
+    size_t differ = 0;
+    for (size_t i = 0; i < cal[0]->tag_count; ++i) {
+        const kt_xform *a = &cal[0]->tags[i].pose, *b = &cal[1]->tags[i].pose;
+        const double va[7] = {a->t.x, a->t.y, a->t.z, a->q.x, a->q.y, a->q.z, a->q.w};
+        const double vb[7] = {b->t.x, b->t.y, b->t.z, b->q.x, b->q.y, b->q.z, b->q.w};
+        differ += memcmp(va, vb, sizeof va) != 0;
+    }
+    for (size_t j = 0; j < est[0]->joint_count; ++j) {
+        const kt_vec3 a = est[0]->joints[j].rest.t, b = est[1]->joints[j].rest.t;
+        const double va[3] = {a.x, a.y, a.z}, vb[3] = {b.x, b.y, b.z};
+        differ += memcmp(va, vb, sizeof va) != 0;
+    }
+    KT_ASSERT_MSG(differ == 0, "%zu tag poses / rest offsets differ between the two heaps", differ);
+
+    for (int k = 0; k < 2; ++k) {
+        kt_markerset_destroy(cal[k]);
+        kt_skeleton_destroy(est[k]);
+    }
+    kt_marker_tracks_destroy(t);
+    kt_motion_destroy(walk);
+    kt_markerset_destroy(truth);
+    kt_markerset_destroy(nominal);
+    kt_skeleton_destroy(tmpl);
+}
+
+KT_TEST_MAIN(calibrate_tags_exact, calibrate_tags_noisy, calibrate_markers_noisy, calibrate_same_bits_on_any_heap)
