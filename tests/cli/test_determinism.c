@@ -1,13 +1,15 @@
 /* tests/cli/test_determinism.c: the same inputs and options give byte-identical outputs.
- * Each command runs twice into two folders, the second time pinned to one CPU
- * (taskset -c 0), which is how a thread count changes inside OpenCV and Ceres (they size
- * their pools from the CPUs the process may use); then every file of the first folder must
- * equal its namesake in the second, byte for byte, and both hold the same names. No
- * command here has a --threads option yet. KT_TEST_QUICK (the sanitizer stage) skips the
- * heavy cases; the release stage runs every one. */
+ * Each command runs twice into the same folder (the report names its output paths), which
+ * is moved aside after each run, the second time pinned to one CPU (taskset -c 0), which is
+ * how a thread count changes inside OpenCV and Ceres (they size their pools from the CPUs
+ * the process may use); then every file of the first tree must equal its namesake in the
+ * second, byte for byte, and both trees hold the same files. No command here has a
+ * --threads option yet. KT_TEST_QUICK (the sanitizer stage) skips the heavy cases; the
+ * release stage runs every one. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
 
 #include "tests/cli/kt_cli_files.h"
@@ -23,9 +25,15 @@
     SHARED "/calib_opencv/left11.jpg " SHARED "/calib_opencv/left12.jpg " SHARED "/calib_opencv/left13.jpg "     \
     SHARED "/calib_opencv/left14.jpg"
 
+/* A small take for `kinetag run` (docs/formats.md, "Project"): 1 s, two 640x360 cameras,
+ * the actor calibrated, one character, the report. */
+#define KT__TAKE                                                                                                  \
+    "{\"name\": \"det\", \"synth\": {\"seconds\": 1, \"cameras\": 2, \"width\": 640, \"height\": 360, "          \
+    "\"seed\": 3}, \"actor\": {\"calibrate\": true}, \"characters\": [\"builtin:stocky\"], \"report\": true}\n"
+
 typedef struct det_case {
     const char *name;
-    const char *args; /* @O: the output folder */
+    const char *args; /* @O: the output folder; @B: the scratch folder (holds take.json) */
     int heavy;        /* skipped under KT_TEST_QUICK (the sanitizer stage; the release stage runs all) */
 } det_case;
 
@@ -45,18 +53,20 @@ static const det_case kt__cases[] = {
                          "@O/report.csv -o @O/walk.bvh", 1},
     {"synth", "synth builtin:walk --cameras 1 --size 320x240 --seconds 0.5 --noise 2 -o @O", 0},
     {"retarget", "retarget " SHARED "/bvh/131_01.bvh --character " SHARED "/gltf/CesiumMan.glb -o @O/r.glb", 0},
-    /* Not here yet: `kinetag demo` / `run`. Their actor stage (calibration + solve) gave a
-     * different actor.bvh in one of two back-to-back runs of the same take, so the pipeline
-     * is not byte-deterministic yet (docs/robustness.md, "Determinism"). */
+    /* The whole pipeline: render, track (threads), actor calibration (Ceres) and solve,
+     * retarget, report. The demo gave a different actor.bvh in one of two runs until the
+     * calibration's parameter blocks had a fixed address order (docs/robustness.md). */
+    {"demo", "demo -o @O", 1},
+    {"run", "run @B/take.json -o @O", 0},
 };
 #define KT__CASE_COUNT (sizeof kt__cases / sizeof kt__cases[0])
 
-static void kt__expand(const char *in, const char *dir, char *out, size_t size)
+static void kt__expand(const char *in, const char *dir, const char *base, char *out, size_t size)
 {
     size_t n = 0;
     for (const char *p = in; *p && n + 1 < size; ++p) {
-        if (p[0] == '@' && p[1] == 'O') {
-            n += (size_t)snprintf(out + n, size - n, "%s", dir);
+        if (p[0] == '@' && (p[1] == 'O' || p[1] == 'B')) {
+            n += (size_t)snprintf(out + n, size - n, "%s", p[1] == 'O' ? dir : base);
             ++p;
         } else {
             out[n++] = *p;
@@ -79,44 +89,109 @@ static int kt__run_with(const char *pre, const char *args)
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
 }
 
+typedef struct kt__tally {
+    size_t files, differ;
+    const char *name;
+} kt__tally;
+
+/* Compares every file under a/rel with its namesake under b/rel (recursively), printing
+ * one line each; returns the number of files under a/rel. */
+static size_t kt__compare_tree(const char *a, const char *b, const char *rel, kt__tally *t)
+{
+    char pa[1400], pb[1400];
+    snprintf(pa, sizeof pa, "%s%s%s", a, rel[0] ? "/" : "", rel);
+    DIR *d = opendir(pa);
+    if (!d)
+        return 0;
+    size_t n = 0;
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+            continue;
+        char sub[700];
+        snprintf(sub, sizeof sub, "%s%s%s", rel, rel[0] ? "/" : "", e->d_name);
+        snprintf(pa, sizeof pa, "%s/%s", a, sub);
+        snprintf(pb, sizeof pb, "%s/%s", b, sub);
+        struct stat st;
+        if (stat(pa, &st) == 0 && S_ISDIR(st.st_mode)) {
+            n += kt__compare_tree(a, b, sub, t);
+            continue;
+        }
+        const int same = kt_files_same(pa, pb);
+        printf("%-17s %-32s %9zu bytes  %s\n", t->name, sub, kt_files_size(pa), same ? "identical" : "DIFFER");
+        t->differ += !same;
+        ++t->files;
+        ++n;
+    }
+    closedir(d);
+    return n;
+}
+
+/* Files under dir, recursively. */
+static size_t kt__count_tree(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d)
+        return 0;
+    size_t n = 0;
+    struct dirent *e;
+    while ((e = readdir(d))) {
+        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+            continue;
+        char path[1400];
+        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
+        struct stat st;
+        if (stat(path, &st) == 0 && S_ISDIR(st.st_mode))
+            n += kt__count_tree(path);
+        else
+            ++n;
+    }
+    closedir(d);
+    return n;
+}
+
+/* An empty folder at path (made, or emptied). */
+static void kt__fresh_dir(const char *path)
+{
+    mkdir(path, 0777);
+    kt_files_clear(path);
+}
+
 KT_TEST(same_inputs_same_bytes_on_any_cpu_count)
 {
     const char *base = kt_run_scratch("determinism");
-    char a[600], b[600], args[8192], la[2048], lb[2048];
-    size_t differ = 0, files = 0;
+    char o[600], a[640], b[640], args[8192], take[700];
+    kt__tally t = {0, 0, ""};
     const char *quick = getenv("KT_TEST_QUICK");
     const int light = quick && quick[0] && strcmp(quick, "0");
+    snprintf(take, sizeof take, "%s/take.json", base);
+    KT_ASSERT(kt_files_write(take, KT__TAKE, strlen(KT__TAKE)));
     for (size_t i = 0; i < KT__CASE_COUNT; ++i) {
         const det_case *c = &kt__cases[i];
         if (light && c->heavy)
             continue;
-        snprintf(a, sizeof a, "%s/%s-a", base, c->name);
-        snprintf(b, sizeof b, "%s/%s-b", base, c->name);
-        mkdir(a, 0777);
-        mkdir(b, 0777);
-        kt_files_clear(a);
-        kt_files_clear(b);
-        kt__expand(c->args, a, args, sizeof args);
+        snprintf(o, sizeof o, "%s/%s", base, c->name);
+        snprintf(a, sizeof a, "%s-a", o);
+        snprintf(b, sizeof b, "%s-b", o);
+        kt__fresh_dir(a);
+        kt__fresh_dir(b);
+        rmdir(a);
+        rmdir(b);
+        kt__expand(c->args, o, base, args, sizeof args);
+        kt__fresh_dir(o);
         int rc = kt__run_with("", args);
         KT_ASSERT_MSG(rc == 0, "%s: %s", c->name, kt_run_out);
-        kt__expand(c->args, b, args, sizeof args);
+        KT_ASSERT_MSG(rename(o, a) == 0, "%s: cannot move %s aside", c->name, o);
+        kt__fresh_dir(o);
         rc = kt__run_with("taskset -c 0", args);
         KT_ASSERT_MSG(rc == 0, "%s (one CPU): %s", c->name, kt_run_out);
-        size_t na = kt_files_list(a, la, sizeof la), nb = kt_files_list(b, lb, sizeof lb);
-        KT_ASSERT_MSG(na == nb && na > 0, "%s: '%s' vs '%s'", c->name, la, lb);
-        char *save = NULL;
-        for (char *name = strtok_r(la, " ", &save); name; name = strtok_r(NULL, " ", &save)) {
-            char pa[1200], pb[1200];
-            snprintf(pa, sizeof pa, "%s/%s", a, name);
-            snprintf(pb, sizeof pb, "%s/%s", b, name);
-            const int same = kt_files_same(pa, pb);
-            printf("%-17s %-16s %9zu bytes  %s\n", c->name, name, kt_files_size(pa), same ? "identical" : "DIFFER");
-            differ += !same;
-            ++files;
-        }
+        KT_ASSERT_MSG(rename(o, b) == 0, "%s: cannot move %s aside", c->name, o);
+        t.name = c->name;
+        const size_t na = kt__compare_tree(a, b, "", &t), nb = kt__count_tree(b);
+        KT_ASSERT_MSG(na == nb && na > 0, "%s: %zu files vs %zu", c->name, na, nb);
     }
-    printf("%zu of %zu files identical across the two runs\n", files - differ, files);
-    KT_ASSERT(differ == 0);
+    printf("%zu of %zu files identical across the two runs\n", t.files - t.differ, t.files);
+    KT_ASSERT(t.differ == 0);
 }
 
 /* The byte comparison above can only fail when something changes: two different inputs
