@@ -25,11 +25,13 @@
     SHARED "/calib_opencv/left11.jpg " SHARED "/calib_opencv/left12.jpg " SHARED "/calib_opencv/left13.jpg "     \
     SHARED "/calib_opencv/left14.jpg"
 
-/* A small take for `kinetag run` (docs/formats.md, "Project"): 1 s, two 640x360 cameras,
- * the actor calibrated, one character, the report. */
+/* A small take for `kinetag run` (docs/formats.md, "Project"): 1 s, two 960x720 cameras,
+ * large tags on full-resolution quads (about half the tag-frames tracked), the actor
+ * calibrated, one character, the report; about 6 s of CPU. */
 #define KT__TAKE                                                                                                  \
-    "{\"name\": \"det\", \"synth\": {\"seconds\": 1, \"cameras\": 2, \"width\": 640, \"height\": 360, "          \
-    "\"seed\": 3}, \"actor\": {\"calibrate\": true}, \"characters\": [\"builtin:stocky\"], \"report\": true}\n"
+    "{\"name\": \"det\", \"synth\": {\"seconds\": 1, \"cameras\": 2, \"width\": 960, \"height\": 720, "          \
+    "\"seed\": 3, \"large_tags\": true}, \"track\": {\"quad_decimate\": 1}, \"actor\": {\"calibrate\": true}, "    \
+    "\"characters\": [\"builtin:stocky\"], \"report\": true}\n"
 
 typedef struct det_case {
     const char *name;
