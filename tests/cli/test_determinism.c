@@ -97,7 +97,7 @@ typedef struct kt__tally {
 } kt__tally;
 
 /* Compares every file under a/rel with its namesake under b/rel (recursively), printing
- * one line each; returns the number of files under a/rel. */
+ * one line each into t; returns the number of files under a/rel. With b NULL it only counts. */
 static size_t kt__compare_tree(const char *a, const char *b, const char *rel, kt__tally *t)
 {
     char pa[1400], pb[1400];
@@ -113,40 +113,19 @@ static size_t kt__compare_tree(const char *a, const char *b, const char *rel, kt
         char sub[700];
         snprintf(sub, sizeof sub, "%s%s%s", rel, rel[0] ? "/" : "", e->d_name);
         snprintf(pa, sizeof pa, "%s/%s", a, sub);
-        snprintf(pb, sizeof pb, "%s/%s", b, sub);
         struct stat st;
         if (stat(pa, &st) == 0 && S_ISDIR(st.st_mode)) {
             n += kt__compare_tree(a, b, sub, t);
             continue;
         }
+        ++n;
+        if (!b)
+            continue;
+        snprintf(pb, sizeof pb, "%s/%s", b, sub);
         const int same = kt_files_same(pa, pb);
         printf("%-17s %-32s %9zu bytes  %s\n", t->name, sub, kt_files_size(pa), same ? "identical" : "DIFFER");
         t->differ += !same;
         ++t->files;
-        ++n;
-    }
-    closedir(d);
-    return n;
-}
-
-/* Files under dir, recursively. */
-static size_t kt__count_tree(const char *dir)
-{
-    DIR *d = opendir(dir);
-    if (!d)
-        return 0;
-    size_t n = 0;
-    struct dirent *e;
-    while ((e = readdir(d))) {
-        if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
-            continue;
-        char path[1400];
-        snprintf(path, sizeof path, "%s/%s", dir, e->d_name);
-        struct stat st;
-        if (stat(path, &st) == 0 && S_ISDIR(st.st_mode))
-            n += kt__count_tree(path);
-        else
-            ++n;
     }
     closedir(d);
     return n;
@@ -189,7 +168,7 @@ KT_TEST(same_inputs_same_bytes_on_any_cpu_count)
         KT_ASSERT_MSG(rc == 0, "%s (one CPU): %s", c->name, kt_run_out);
         KT_ASSERT_MSG(rename(o, b) == 0, "%s: cannot move %s aside", c->name, o);
         t.name = c->name;
-        const size_t na = kt__compare_tree(a, b, "", &t), nb = kt__count_tree(b);
+        const size_t na = kt__compare_tree(a, b, "", &t), nb = kt__compare_tree(b, NULL, "", NULL);
         KT_ASSERT_MSG(na == nb && na > 0, "%s: %zu files vs %zu", c->name, na, nb);
     }
     printf("%zu of %zu files identical across the two runs\n", t.files - t.differ, t.files);
