@@ -58,6 +58,67 @@ std::vector<cv::Point3f> board_points(const kt_chessboard *board)
     return pts;
 }
 
+// Reprojection RMS in px of one view's points through its own board pose from
+// calibrateCamera (rvec, tvec) and the calibrated K and distortion.
+double view_rms(const std::vector<cv::Point3f> &object, const std::vector<cv::Point2f> &image,
+                const cv::Mat &rvec, const cv::Mat &tvec, const cv::Mat &K, const cv::Mat &dist)
+{
+    std::vector<cv::Point2f> proj;
+    cv::projectPoints(object, rvec, tvec, K, dist, proj);
+    double sum = 0.0;
+    for (size_t i = 0; i < proj.size(); ++i) {
+        const double du = (double)proj[i].x - (double)image[i].x;
+        const double dv = (double)proj[i].y - (double)image[i].y;
+        sum += du * du + dv * dv;
+    }
+    return std::sqrt(sum / (double)proj.size());
+}
+
+// One cv::calibrateCamera (Zhang's method) over the views: the camera it found, checked with
+// kt_camera_validate (rms = calibrateCamera's overall RMS), and each view's RMS (view_rms,
+// in the order of the views). `who` leads the error details. *camera is untouched on failure.
+kt_status fit_views(const char *who, const std::vector<std::vector<cv::Point3f>> &object_points,
+                    const std::vector<std::vector<cv::Point2f>> &image_points, int width, int height,
+                    unsigned flags, kt_camera *camera, std::vector<double> *rms_of_view)
+{
+    // With CALIB_FIX_ASPECT_RATIO and no intrinsic guess OpenCV keeps the input fx / fy,
+    // so the identity matrix asks for square pixels.
+    cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
+    cv::Mat dist;
+    std::vector<cv::Mat> rvecs, tvecs;
+    const double rms = cv::calibrateCamera(object_points, image_points, cv::Size(width, height), K,
+                                           dist, rvecs, tvecs, cv_flags(flags));
+
+    kt_camera cam = kt_camera_make(width, height, K.at<double>(0, 0), K.at<double>(1, 1),
+                                   K.at<double>(0, 2), K.at<double>(1, 2));
+    cv::Mat d;
+    dist.convertTo(d, CV_64F);
+    const size_t n_dist = (size_t)d.total();
+    const size_t want = (flags & KT_CALIB_RATIONAL_MODEL) ? 8 : 5;
+    if (n_dist < want)
+        return kt_fail(KT_ERR_DEPENDENCY,
+                       "%s: calibrateCamera returned %zu distortion coefficients, expected at "
+                       "least %zu",
+                       who, n_dist, want);
+    for (size_t i = 0; i < want; ++i)
+        cam.distortion[i] = d.at<double>((int)i);
+    cam.distortion_count = want;
+    cam.rms = rms;
+    kt_status s = kt_camera_validate(&cam);
+    if (s != KT_OK) {
+        const std::string why = kt_status_detail(); // kt_fail overwrites the detail buffer
+        return kt_fail(KT_ERR_DEPENDENCY, "%s: calibrateCamera gave an invalid camera: %s", who,
+                       why.c_str());
+    }
+
+    std::vector<double> per_view(object_points.size());
+    for (size_t v = 0; v < object_points.size(); ++v)
+        per_view[v] = view_rms(object_points[v], image_points[v], rvecs[v], tvecs[v], K, dist);
+    *camera = cam;
+    *rms_of_view = std::move(per_view);
+    return KT_OK;
+}
+
 kt_status calibrate(const char *const *paths, size_t count, const kt_chessboard *board,
                     const kt__calib_settings *settings, kt_calib_result *out)
 {
@@ -110,52 +171,18 @@ kt_status calibrate(const char *const *paths, size_t count, const kt_chessboard 
                        "images, calibration needs at least %d views",
                        board->cols, board->rows, used.size(), count, KT_CALIB_MIN_VIEWS);
 
-    // With CALIB_FIX_ASPECT_RATIO and no intrinsic guess OpenCV keeps the input fx / fy,
-    // so the identity matrix asks for square pixels.
-    cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
-    cv::Mat dist;
-    std::vector<cv::Mat> rvecs, tvecs;
-    double rms = cv::calibrateCamera(object_points, image_points, cv::Size(width, height), K,
-                                     dist, rvecs, tvecs, cv_flags(settings->flags));
-
-    kt_camera cam = kt_camera_make(width, height, K.at<double>(0, 0), K.at<double>(1, 1),
-                                   K.at<double>(0, 2), K.at<double>(1, 2));
-    cv::Mat d;
-    dist.convertTo(d, CV_64F);
-    const size_t n_dist = (size_t)d.total();
-    const size_t want = (settings->flags & KT_CALIB_RATIONAL_MODEL) ? 8 : 5;
-    if (n_dist < want)
-        return kt_fail(KT_ERR_DEPENDENCY,
-                       "kt_calibrate_chessboard_images: calibrateCamera returned %zu distortion "
-                       "coefficients, expected at least %zu",
-                       n_dist, want);
-    for (size_t i = 0; i < want; ++i)
-        cam.distortion[i] = d.at<double>((int)i);
-    cam.distortion_count = want;
-    cam.rms = rms;
-    kt_status s = kt_camera_validate(&cam);
-    if (s != KT_OK) {
-        const std::string why = kt_status_detail(); // kt_fail overwrites the detail buffer
-        return kt_fail(KT_ERR_DEPENDENCY,
-                       "kt_calibrate_chessboard_images: calibrateCamera gave an invalid camera: %s",
-                       why.c_str());
-    }
-
+    kt_camera cam;
+    std::vector<double> rms;
+    kt_status s = fit_views("kt_calibrate_chessboard_images", object_points, image_points, width,
+                            height, settings->flags, &cam, &rms);
+    if (s != KT_OK)
+        return s;
     for (size_t v = 0; v < used.size(); ++v) {
-        std::vector<cv::Point2f> proj;
-        cv::projectPoints(object_points[v], rvecs[v], tvecs[v], K, dist, proj);
-        double sum = 0.0;
-        for (size_t i = 0; i < proj.size(); ++i) {
-            const double du = (double)proj[i].x - (double)image_points[v][i].x;
-            const double dv = (double)proj[i].y - (double)image_points[v][i].y;
-            sum += du * du + dv * dv;
-        }
-        const double view_rms = std::sqrt(sum / (double)proj.size());
-        if (!std::isfinite(view_rms))
+        if (!std::isfinite(rms[v]))
             return kt_fail(KT_ERR_DEPENDENCY,
                            "%s: view %zu reprojection RMS is not finite", paths[used[v]], used[v]);
         views.get()[used[v]].found = true;
-        views.get()[used[v]].rms = view_rms;
+        views.get()[used[v]].rms = rms[v];
     }
 
     out->camera = cam;
@@ -166,7 +193,7 @@ kt_status calibrate(const char *const *paths, size_t count, const kt_chessboard 
 }
 
 kt_status calibrate_points(const kt_calib_points *views, const bool *use, size_t count, int width,
-                           int height, unsigned flags, kt_camera *camera, double *view_rms)
+                           int height, unsigned flags, kt_camera *camera, double *view_rms_out)
 {
     std::vector<std::vector<cv::Point3f>> obj;
     std::vector<std::vector<cv::Point2f>> img;
@@ -185,43 +212,14 @@ kt_status calibrate_points(const kt_calib_points *views, const bool *use, size_t
         img.push_back(std::move(p));
         used.push_back(v);
     }
-    cv::Mat K = cv::Mat::eye(3, 3, CV_64F);
-    cv::Mat dist;
-    std::vector<cv::Mat> rvecs, tvecs;
-    const double rms = cv::calibrateCamera(obj, img, cv::Size(width, height), K, dist, rvecs,
-                                           tvecs, cv_flags(flags));
-    kt_camera cam = kt_camera_make(width, height, K.at<double>(0, 0), K.at<double>(1, 1),
-                                   K.at<double>(0, 2), K.at<double>(1, 2));
-    cv::Mat d;
-    dist.convertTo(d, CV_64F);
-    const size_t want = (flags & KT_CALIB_RATIONAL_MODEL) ? 8 : 5;
-    if ((size_t)d.total() < want)
-        return kt_fail(KT_ERR_DEPENDENCY,
-                       "kt_calibrate_points: calibrateCamera returned %zu distortion "
-                       "coefficients, expected %zu",
-                       (size_t)d.total(), want);
-    for (size_t i = 0; i < want; ++i)
-        cam.distortion[i] = d.at<double>((int)i);
-    cam.distortion_count = want;
-    cam.rms = rms;
-    kt_status s = kt_camera_validate(&cam);
-    if (s != KT_OK) {
-        const std::string why = kt_status_detail();
-        return kt_fail(KT_ERR_DEPENDENCY,
-                       "kt_calibrate_points: calibrateCamera gave an invalid camera: %s",
-                       why.c_str());
-    }
+    kt_camera cam;
+    std::vector<double> rms;
+    kt_status s = fit_views("kt_calibrate_points", obj, img, width, height, flags, &cam, &rms);
+    if (s != KT_OK)
+        return s;
     for (size_t k = 0; k < used.size(); ++k) {
-        std::vector<cv::Point2f> proj;
-        cv::projectPoints(obj[k], rvecs[k], tvecs[k], K, dist, proj);
-        double sum = 0.0;
-        for (size_t i = 0; i < proj.size(); ++i) {
-            const double du = (double)proj[i].x - (double)img[k][i].x;
-            const double dv = (double)proj[i].y - (double)img[k][i].y;
-            sum += du * du + dv * dv;
-        }
-        view_rms[used[k]] = std::sqrt(sum / (double)proj.size());
-        if (!std::isfinite(view_rms[used[k]]))
+        view_rms_out[used[k]] = rms[k];
+        if (!std::isfinite(rms[k]))
             return kt_fail(KT_ERR_DEPENDENCY, "kt_calibrate_points: view %zu RMS is not finite",
                            used[k]);
     }
