@@ -1,9 +1,11 @@
 // datasets/gltf_internal.hh: helpers shared by the tinygltf shims (gltf_read.cc,
-// gltf_animate.cc); C++ only, never included from C.
+// gltf_write.cc, gltf_animate.cc); C++ only, never included from C. What the two writers
+// add to a model is gltf_encode.cc.
 #ifndef KT_DATASETS_GLTF_INTERNAL_HH
 #define KT_DATASETS_GLTF_INTERNAL_HH
 
 #include <string>
+#include <vector>
 
 #include <tiny_gltf.h>
 
@@ -34,10 +36,30 @@ kt_status parse(const char *name, const unsigned char *data, size_t size, const 
 // Reads and parses a file; KT_ERR_PARSE naming it when it cannot be read.
 kt_status load_file(const char *path, tinygltf::Model *model);
 
+// Floats per key of an animated path.
+inline int channel_width(kt_gltf_path p) { return p == KT_GLTF_ROTATION ? 4 : 3; }
+// The glTF name of an animated path.
+inline const char *channel_path_name(kt_gltf_path p)
+{
+    return p == KT_GLTF_TRANSLATION ? "translation" : p == KT_GLTF_ROTATION ? "rotation" : "scale";
+}
+
+// Appends raw bytes as a new bufferView of buffers[0] (4-byte aligned, as every component
+// type written needs at most 4; target 0: none) and returns its index.
+int add_view(tinygltf::Model &model, const void *data, size_t bytes, int target);
+// Appends an accessor over a whole bufferView and returns its index.
+int add_accessor(tinygltf::Model &model, int view, int component, int type, size_t count,
+                 std::vector<double> minv = {}, std::vector<double> maxv = {});
+
 // Appends the clips to `model` (already checked with kt_gltf_animation_check): key times
 // and values as new bufferViews without target in buffers[0] (4-byte aligned), one input
 // accessor per clip with min/max, rotations renormalised in float.
 void append_animations(tinygltf::Model &model, const kt_gltf_animation *anims, size_t count);
+
+// Serialises `model` (GLB, or pretty-printed glTF JSON for KT_GLTF_JSON and, with
+// KT_GLTF_AUTO, for a path ending in .gltf), images kept as they are, and writes it to
+// `path` atomically; KT_ERR_DEPENDENCY naming `what` when tinygltf cannot serialise it.
+kt_status write_model(tinygltf::Model &model, kt_gltf_format format, const char *what, const char *path);
 
 } // namespace kt_gltf_internal
 

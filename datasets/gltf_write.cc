@@ -1,5 +1,5 @@
-// datasets/gltf_write.cc: the tinygltf shim behind gltf_write.h. Builds a
-// tinygltf::Model from the C document, serialises it to memory and writes it with
+// datasets/gltf_write.cc: the tinygltf shim behind gltf_write.h. Checks the C document and
+// builds a tinygltf::Model from it; gltf_encode.cc serialises it to memory and writes it with
 // core/atomic_file.h. No exception leaves this file: every entry point catches them
 // and returns a kt_status.
 #include "datasets/gltf_write.h"
@@ -7,16 +7,17 @@
 #include <cmath>
 #include <cstring>
 #include <new>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include <tiny_gltf.h>
 
-#include "core/atomic_file.h"
 #include "datasets/gltf_internal.hh"
 
 namespace {
+
+using kt_gltf_internal::add_accessor;
+using kt_gltf_internal::add_view;
 
 // Tolerances of the checks in gltf_write.h; the validator itself allows about 5e-4
 // on unit lengths and weight sums after float rounding, and we renormalise in float.
@@ -254,39 +255,6 @@ kt_status check_all(const kt_gltf_document *doc, std::vector<double> &world, std
     return check_mesh(*doc);
 }
 
-// Appends raw bytes as a new bufferView (4-byte aligned, as every component type we
-// write needs at most 4) and returns its index.
-int add_view(tinygltf::Model &model, const void *data, size_t bytes, int target)
-{
-    std::vector<unsigned char> &buf = model.buffers[0].data;
-    while (buf.size() % 4 != 0)
-        buf.push_back(0);
-    tinygltf::BufferView view;
-    view.buffer = 0;
-    view.byteOffset = buf.size();
-    view.byteLength = bytes;
-    view.target = target;
-    const unsigned char *p = static_cast<const unsigned char *>(data);
-    buf.insert(buf.end(), p, p + bytes);
-    model.bufferViews.push_back(view);
-    return (int)model.bufferViews.size() - 1;
-}
-
-int add_accessor(tinygltf::Model &model, int view, int component, int type, size_t count,
-                 std::vector<double> minv = {}, std::vector<double> maxv = {})
-{
-    tinygltf::Accessor acc;
-    acc.bufferView = view;
-    acc.byteOffset = 0;
-    acc.componentType = component;
-    acc.type = type;
-    acc.count = count;
-    acc.minValues = std::move(minv);
-    acc.maxValues = std::move(maxv);
-    model.accessors.push_back(acc);
-    return (int)model.accessors.size() - 1;
-}
-
 void build_model(const kt_gltf_document &doc, const std::vector<double> &ibm, tinygltf::Model &model)
 {
     model.asset.version = "2.0";
@@ -412,21 +380,6 @@ void build_model(const kt_gltf_document &doc, const std::vector<double> &ibm, ti
         buf.push_back(0);
 }
 
-bool ends_with(const char *s, const char *suffix)
-{
-    const size_t a = std::strlen(s), b = std::strlen(suffix);
-    if (a < b)
-        return false;
-    for (size_t i = 0; i < b; ++i) {
-        char c = s[a - b + i];
-        if (c >= 'A' && c <= 'Z')
-            c = (char)(c - 'A' + 'a');
-        if (c != suffix[i])
-            return false;
-    }
-    return true;
-}
-
 } // namespace
 
 extern "C" kt_status kt_gltf_node_world(const kt_gltf_node *nodes, size_t node_count, double *world)
@@ -467,16 +420,9 @@ extern "C" kt_status kt_gltf_write(const kt_gltf_document *doc, const char *path
         kt_status st = check_all(doc, world, ibm);
         if (st != KT_OK)
             return st;
-        const bool binary = format == KT_GLTF_GLB || (format == KT_GLTF_AUTO && !ends_with(path, ".gltf"));
-
         tinygltf::Model model;
         build_model(*doc, ibm, model);
-        std::ostringstream out;
-        tinygltf::TinyGLTF gltf;
-        if (!gltf.WriteGltfSceneToStream(&model, out, !binary, binary) || !out)
-            return kt_fail(KT_ERR_DEPENDENCY, "gltf: tinygltf could not serialise the model for %s", path);
-        const std::string bytes = out.str();
-        return kt_file_write_atomic(path, bytes.data(), bytes.size());
+        return kt_gltf_internal::write_model(model, format, "the model", path);
     } catch (const std::bad_alloc &) {
         return kt_fail(KT_ERR_OUT_OF_MEMORY, "gltf: out of memory writing %s", path ? path : "(null)");
     } catch (const std::exception &e) {
