@@ -1,6 +1,7 @@
 // datasets/gltf_internal.hh: helpers shared by the tinygltf shims (gltf_read.cc,
-// gltf_write.cc, gltf_animate.cc); C++ only, never included from C. What the two writers
-// add to a model is gltf_encode.cc.
+// gltf_sample.cc, gltf_write.cc, gltf_animate.cc); C++ only, never included from C.
+// Where each lives: gltf_load.cc (file, GLB chunks, buffer and accessor bounds),
+// gltf_nodes.cc (node transforms), gltf_encode.cc (what the writers add to a model).
 #ifndef KT_DATASETS_GLTF_INTERNAL_HH
 #define KT_DATASETS_GLTF_INTERNAL_HH
 
@@ -15,6 +16,8 @@
 
 namespace kt_gltf_internal {
 
+// --- gltf_nodes.cc ---------------------------------------------------------------------
+
 // Column-major 4x4, m[c * 4 + r].
 struct Mat4 {
     double m[16];
@@ -28,6 +31,13 @@ Mat4 mul(const Mat4 &a, const Mat4 &b);
 // naming `name` and the node for shear, negative scale or a projective last row.
 kt_status decompose_matrix(const char *name, size_t node, const std::string &node_name, const Mat4 &m,
                            kt_xform *rigid, kt_vec3 *scale);
+// True when the three scale factors agree within the relative tolerance decompose_matrix
+// allows for orthogonal axes.
+bool uniform(kt_vec3 s);
+// The node's name, or "node<i>" for an unnamed one.
+std::string node_label(const tinygltf::Model &m, size_t i);
+
+// --- gltf_load.cc ----------------------------------------------------------------------
 
 // Parses glTF or GLB bytes (by the magic) without decoding images (their bytes stay in
 // the model as they were); KT_ERR_PARSE with tinygltf's error text.
@@ -35,6 +45,13 @@ kt_status parse(const char *name, const unsigned char *data, size_t size, const 
                 tinygltf::Model *model);
 // Reads and parses a file; KT_ERR_PARSE naming it when it cannot be read.
 kt_status load_file(const char *path, tinygltf::Model *model);
+// Every bufferView inside its buffer and every accessor inside its bufferView, so reading
+// one cannot run past the data; KT_ERR_PARSE naming `name` and the first one outside.
+kt_status check_buffers(const char *name, const tinygltf::Model &m);
+// Reads float element `k` (ncomp floats) of an accessor that passed check_buffers.
+void read_floats(const tinygltf::Model &m, const tinygltf::Accessor &a, size_t k, float *out, int ncomp);
+
+// --- gltf_encode.cc --------------------------------------------------------------------
 
 // Floats per key of an animated path.
 inline int channel_width(kt_gltf_path p) { return p == KT_GLTF_ROTATION ? 4 : 3; }

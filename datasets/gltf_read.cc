@@ -1,12 +1,13 @@
-// datasets/gltf_read.cc: the tinygltf shim behind gltf_read.h. tinygltf parses the file;
-// everything it does not check (buffer and accessor bounds, node graph, the skin) is checked
-// here before a single byte is read, so a hostile file ends in KT_ERR_PARSE, never a crash.
+// datasets/gltf_read.cc: the tinygltf shim behind gltf_read.h: the skinned character, i.e.
+// the node graph, the chosen skin and the skeleton built from its joints. gltf_load.cc reads
+// and parses the file and checks buffer and accessor bounds; what tinygltf does not check
+// about the node graph and the skin is checked here before a single byte is read, so a
+// hostile file ends in KT_ERR_PARSE, never a crash. Animation sampling is gltf_sample.cc.
 #include "datasets/gltf_read.h"
 
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstdint>
 #include <cstring>
 #include <new>
 #include <string>
@@ -14,121 +15,16 @@
 
 #include <tiny_gltf.h>
 
-#include "core/atomic_file.h"
 #include "datasets/gltf_internal.hh"
 
 namespace {
 
+using kt_gltf_internal::check_buffers;
+using kt_gltf_internal::decompose_matrix;
 using kt_gltf_internal::Mat4;
-
-// Relative tolerance on "uniform" scale and on orthogonality of a matrix's columns; the
-// Khronos samples carry float noise of about 1e-7 in both.
-constexpr double kScaleTol = 1e-4;
-
-kt_status check_buffers(const char *name, const tinygltf::Model &m)
-{
-    for (size_t i = 0; i < m.bufferViews.size(); ++i) {
-        const tinygltf::BufferView &v = m.bufferViews[i];
-        if (v.buffer < 0 || (size_t)v.buffer >= m.buffers.size())
-            return kt_fail(KT_ERR_PARSE, "%s: bufferView %zu names buffer %d, the file has %zu", name, i, v.buffer,
-                           m.buffers.size());
-        const size_t size = m.buffers[(size_t)v.buffer].data.size();
-        if (v.byteOffset > size || v.byteLength > size - v.byteOffset)
-            return kt_fail(KT_ERR_PARSE, "%s: bufferView %zu (offset %zu, length %zu) is outside buffer %d (%zu bytes)",
-                           name, i, v.byteOffset, v.byteLength, v.buffer, size);
-    }
-    for (size_t i = 0; i < m.accessors.size(); ++i) {
-        const tinygltf::Accessor &a = m.accessors[i];
-        if (a.bufferView < 0)
-            continue; // all zeros (sparse accessors are not read here)
-        if ((size_t)a.bufferView >= m.bufferViews.size())
-            return kt_fail(KT_ERR_PARSE, "%s: accessor %zu names bufferView %d, the file has %zu", name, i,
-                           a.bufferView, m.bufferViews.size());
-        const tinygltf::BufferView &v = m.bufferViews[(size_t)a.bufferView];
-        const int comp = tinygltf::GetComponentSizeInBytes((uint32_t)a.componentType);
-        const int ncomp = tinygltf::GetNumComponentsInType((uint32_t)a.type);
-        if (comp <= 0 || ncomp <= 0)
-            return kt_fail(KT_ERR_PARSE, "%s: accessor %zu has an unknown component type %d or type %d", name, i,
-                           a.componentType, a.type);
-        const size_t elem = (size_t)comp * (size_t)ncomp;
-        const size_t stride = v.byteStride ? v.byteStride : elem;
-        if (a.count == 0)
-            continue;
-        // Overflow-safe form of offset + stride * (count - 1) + elem <= length.
-        if (a.byteOffset > v.byteLength || elem > v.byteLength - a.byteOffset ||
-            (a.count - 1) > (v.byteLength - a.byteOffset - elem) / stride)
-            return kt_fail(KT_ERR_PARSE,
-                           "%s: accessor %zu (offset %zu, %zu elements of %zu bytes, stride %zu) is outside "
-                           "bufferView %d (%zu bytes)",
-                           name, i, a.byteOffset, a.count, elem, stride, a.bufferView, v.byteLength);
-    }
-    return KT_OK;
-}
-
-// Reads float element `k` (ncomp floats) of a checked accessor.
-void read_floats(const tinygltf::Model &m, const tinygltf::Accessor &a, size_t k, float *out, int ncomp)
-{
-    if (a.bufferView < 0) {
-        for (int c = 0; c < ncomp; ++c)
-            out[c] = 0.0f;
-        return;
-    }
-    const tinygltf::BufferView &v = m.bufferViews[(size_t)a.bufferView];
-    const size_t elem = sizeof(float) * (size_t)ncomp;
-    const size_t stride = v.byteStride ? v.byteStride : elem;
-    const unsigned char *p = m.buffers[(size_t)v.buffer].data.data() + v.byteOffset + a.byteOffset + stride * k;
-    std::memcpy(out, p, elem);
-}
-
-kt_status decompose(const char *name, size_t node, const std::string &nname, const Mat4 &w, kt_xform *rigid,
-                    kt_vec3 *scale)
-{
-    if (std::fabs(w.m[3]) > 1e-6 || std::fabs(w.m[7]) > 1e-6 || std::fabs(w.m[11]) > 1e-6 ||
-        std::fabs(w.m[15] - 1.0) > 1e-6)
-        return kt_fail(KT_ERR_UNSUPPORTED, "%s: node %zu '%s' has a projective transform (last row not 0 0 0 1)",
-                       name, node, nname.c_str());
-    kt_vec3 col[3];
-    double s[3];
-    for (int c = 0; c < 3; ++c) {
-        col[c] = kt_vec3_make(w.m[c * 4], w.m[c * 4 + 1], w.m[c * 4 + 2]);
-        s[c] = kt_vec3_norm(col[c]);
-        if (!(s[c] > 1e-12) || !std::isfinite(s[c]))
-            return kt_fail(KT_ERR_UNSUPPORTED, "%s: node %zu '%s' has a zero or non-finite scale", name, node,
-                           nname.c_str());
-        col[c] = kt_vec3_scale(col[c], 1.0 / s[c]);
-    }
-    for (int a = 0; a < 3; ++a)
-        for (int b = a + 1; b < 3; ++b)
-            if (std::fabs(kt_vec3_dot(col[a], col[b])) > kScaleTol)
-                return kt_fail(KT_ERR_UNSUPPORTED,
-                               "%s: node %zu '%s': its transform has shear (axes %d and %d at cos %g), expected "
-                               "translation, rotation and scale",
-                               name, node, nname.c_str(), a, b, kt_vec3_dot(col[a], col[b]));
-    if (kt_vec3_dot(kt_vec3_cross(col[0], col[1]), col[2]) < 0.0)
-        return kt_fail(KT_ERR_UNSUPPORTED, "%s: node %zu '%s' has a negative scale (a mirroring transform)", name,
-                       node, nname.c_str());
-    kt_mat3 r;
-    for (int c = 0; c < 3; ++c) {
-        r.m[c * 3] = col[c].x;
-        r.m[c * 3 + 1] = col[c].y;
-        r.m[c * 3 + 2] = col[c].z;
-    }
-    rigid->q = kt_quat_normalize(kt_quat_from_mat3(&r));
-    rigid->t = kt_vec3_make(w.m[12], w.m[13], w.m[14]);
-    *scale = kt_vec3_make(s[0], s[1], s[2]);
-    return KT_OK;
-}
-
-bool uniform(kt_vec3 s)
-{
-    const double mx = std::fmax(s.x, std::fmax(s.y, s.z)), mn = std::fmin(s.x, std::fmin(s.y, s.z));
-    return mx - mn <= kScaleTol * mx;
-}
-
-std::string node_label(const tinygltf::Model &m, size_t i)
-{
-    return m.nodes[i].name.empty() ? "node" + std::to_string(i) : m.nodes[i].name;
-}
+using kt_gltf_internal::node_label;
+using kt_gltf_internal::read_floats;
+using kt_gltf_internal::uniform;
 
 struct Built {
     std::vector<kt_joint_desc> desc;
@@ -278,7 +174,7 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
     for (size_t j = 0; j < nj; ++j) {
         const size_t n = (size_t)sk.joints[j];
         kt_vec3 s;
-        st = decompose(name, n, node_label(m, n), world[n], &frame[n], &s);
+        st = decompose_matrix(name, n, node_label(m, n), world[n], &frame[n], &s);
         if (st != KT_OK)
             return st;
         int a = parent[n];
@@ -300,7 +196,7 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
         kt_xform pf = kt_xform_identity();
         kt_vec3 ps = kt_vec3_make(1.0, 1.0, 1.0);
         if (parent[n] >= 0) {
-            st = decompose(name, (size_t)parent[n], node_label(m, (size_t)parent[n]), world[(size_t)parent[n]], &pf,
+            st = decompose_matrix(name, (size_t)parent[n], node_label(m, (size_t)parent[n]), world[(size_t)parent[n]], &pf,
                            &ps);
             if (st != KT_OK)
                 return st;
@@ -335,7 +231,7 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
             kt_xform dummy;
             Mat4 local;
             kt_gltf_internal::node_local(nd, &local);
-            decompose(name, n, nm, local, &dummy, &ls);
+            decompose_matrix(name, n, nm, local, &dummy, &ls);
         }
         b.nscale.push_back(ls);
         kt_joint_desc d;
@@ -346,7 +242,7 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
         if (skel_parent[j] < 0) {
             kt_vec3 rs;
             kt_xform rf;
-            decompose(name, n, nm, world[n], &rf, &rs);
+            decompose_matrix(name, n, nm, world[n], &rf, &rs);
             root_scale = (rs.x + rs.y + rs.z) / 3.0;
             root_rotated = std::fabs(std::fabs(pf.q.w) - 1.0) > 1e-9;
         }
@@ -443,15 +339,6 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
     return KT_OK;
 }
 
-// Image bytes are kept in the file, never decoded: the loader only needs geometry.
-bool keep_image(tinygltf::Image *, const int, std::string *, std::string *, int, int, const unsigned char *, int,
-                void *)
-{
-    return true;
-}
-
-bool is_glb(const unsigned char *d, size_t n) { return n >= 4 && std::memcmp(d, "glTF", 4) == 0; }
-
 kt_status load(const char *name, const unsigned char *data, size_t size, const std::string &base,
                const kt_gltf_read_options &opt, kt_gltf_character **out)
 {
@@ -465,163 +352,6 @@ kt_status load(const char *name, const unsigned char *data, size_t size, const s
 }
 
 } // namespace
-
-namespace kt_gltf_internal {
-
-kt_status decompose_matrix(const char *name, size_t node, const std::string &node_name, const Mat4 &m,
-                           kt_xform *rigid, kt_vec3 *scale)
-{
-    return decompose(name, node, node_name, m, rigid, scale);
-}
-
-kt_status node_local(const tinygltf::Node &n, Mat4 *out)
-{
-    if (n.matrix.size() == 16) {
-        for (int k = 0; k < 16; ++k) {
-            out->m[k] = n.matrix[(size_t)k];
-            if (!std::isfinite(out->m[k]))
-                return kt_fail(KT_ERR_PARSE, "non-finite matrix element %d", k);
-        }
-        return KT_OK;
-    }
-    if (!n.matrix.empty())
-        return kt_fail(KT_ERR_PARSE, "matrix has %zu elements, expected 16", n.matrix.size());
-    if ((!n.translation.empty() && n.translation.size() != 3) || (!n.rotation.empty() && n.rotation.size() != 4) ||
-        (!n.scale.empty() && n.scale.size() != 3))
-        return kt_fail(KT_ERR_PARSE, "translation/rotation/scale of the wrong length");
-    kt_vec3 t = kt_vec3_zero(), s = kt_vec3_make(1, 1, 1);
-    kt_quat q = kt_quat_identity();
-    if (n.translation.size() == 3)
-        t = kt_vec3_make(n.translation[0], n.translation[1], n.translation[2]);
-    if (n.rotation.size() == 4)
-        q = kt_quat_make(n.rotation[0], n.rotation[1], n.rotation[2], n.rotation[3]);
-    if (n.scale.size() == 3)
-        s = kt_vec3_make(n.scale[0], n.scale[1], n.scale[2]);
-    const double qn = kt_quat_norm(q);
-    if (!std::isfinite(t.x + t.y + t.z + s.x + s.y + s.z) || !(qn > 1e-6) || !std::isfinite(qn))
-        return kt_fail(KT_ERR_PARSE, "non-finite TRS or a zero rotation");
-    if (s.x <= 0.0 || s.y <= 0.0 || s.z <= 0.0)
-        return kt_fail(KT_ERR_UNSUPPORTED, "scale (%g, %g, %g) is not positive (a negative or zero scale; mirroring is not supported)", s.x,
-                       s.y, s.z);
-    const kt_mat3 r = kt_mat3_from_quat(kt_quat_scale(q, 1.0 / qn));
-    const double sc[3] = {s.x, s.y, s.z};
-    for (int c = 0; c < 3; ++c) {
-        for (int row = 0; row < 3; ++row)
-            out->m[c * 4 + row] = kt_mat3_at(&r, row, c) * sc[c];
-        out->m[c * 4 + 3] = 0.0;
-    }
-    out->m[12] = t.x;
-    out->m[13] = t.y;
-    out->m[14] = t.z;
-    out->m[15] = 1.0;
-    return KT_OK;
-}
-
-Mat4 mul(const Mat4 &a, const Mat4 &b)
-{
-    Mat4 o;
-    for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) {
-            double s = 0.0;
-            for (int k = 0; k < 4; ++k)
-                s += a.m[k * 4 + r] * b.m[c * 4 + k];
-            o.m[c * 4 + r] = s;
-        }
-    return o;
-}
-
-uint32_t le32(const unsigned char *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
-// The glb container (glTF 2.0 specification, "Binary glTF Layout"): a 12-byte header
-// (magic, version 2, total length) and chunks of (length, type, data), the first JSON.
-// Checked here so a cut or corrupted file names the byte and what was expected, where
-// tinygltf says only "Invalid glTF binary".
-kt_status check_glb(const char *name, const unsigned char *d, size_t size)
-{
-    if (size < 20)
-        return kt_fail(KT_ERR_PARSE, "%s: %zu bytes, expected a 12-byte glb header and a JSON chunk", name, size);
-    const uint32_t version = le32(d + 4), total = le32(d + 8);
-    if (version != 2)
-        return kt_fail(KT_ERR_PARSE, "%s: byte 4: glb version %u, expected 2", name, (unsigned)version);
-    if (total != size)
-        return kt_fail(KT_ERR_PARSE, "%s: byte 8: the glb header states %u bytes, expected the file's %zu (%s)", name,
-                       (unsigned)total, size, total > size ? "cut short?" : "corrupted?");
-    size_t at = 12;
-    for (int chunk = 0; at < size; ++chunk) {
-        if (size - at < 8)
-            return kt_fail(KT_ERR_PARSE, "%s: byte %zu: %zu bytes left, expected an 8-byte chunk header", name, at,
-                           size - at);
-        const uint32_t len = le32(d + at), type = le32(d + at + 4);
-        if (len > size - at - 8)
-            return kt_fail(KT_ERR_PARSE, "%s: byte %zu: chunk %d states %u bytes, expected at most the %zu left in the "
-                           "file (corrupted chunk length?)", name, at, chunk, (unsigned)len, size - at - 8);
-        if (chunk == 0 && type != 0x4E4F534Au) // "JSON"
-            return kt_fail(KT_ERR_PARSE, "%s: byte %zu: the first chunk is not JSON, expected type 'JSON'", name,
-                           at + 4);
-        at += 8 + (size_t)len;
-    }
-    return KT_OK;
-}
-
-kt_status parse(const char *name, const unsigned char *data, size_t size, const std::string &base,
-                tinygltf::Model *model)
-{
-    tinygltf::TinyGLTF loader;
-    loader.SetImageLoader(keep_image, nullptr);
-    std::string err, warn;
-    bool ok;
-    if (is_glb(data, size)) {
-        kt_status st = check_glb(name, data, size);
-        if (st != KT_OK)
-            return st;
-    } else {
-        const size_t n = std::strlen(name);
-        if (n > 4 && (std::strcmp(name + n - 4, ".glb") == 0 || std::strcmp(name + n - 4, ".GLB") == 0))
-            return kt_fail(KT_ERR_PARSE, "%s: byte 0: expected the glb magic 'glTF' (a .glb file), found none", name);
-    }
-    if (is_glb(data, size))
-        ok = loader.LoadBinaryFromMemory(model, &err, &warn, data, (unsigned int)size, base);
-    else
-        ok = loader.LoadASCIIFromString(model, &err, &warn, (const char *)data, (unsigned int)size, base);
-    if (!ok) {
-        while (!err.empty() && (err.back() == '\n' || err.back() == '\r'))
-            err.pop_back();
-        for (char &ch : err) // the parser quotes raw bytes of a binary file: keep the message text
-            if (ch == '\n')
-                ch = ';';
-            else if ((unsigned char)ch < 0x20 || (unsigned char)ch >= 0x7f)
-                ch = '?';
-        return kt_fail(KT_ERR_PARSE, "%s: tinygltf: %s", name, err.empty() ? "could not parse the file" : err.c_str());
-    }
-    return KT_OK;
-}
-
-kt_status load_file(const char *path, tinygltf::Model *model)
-{
-    char *data = nullptr;
-    size_t size = 0;
-    kt_status st = kt_file_read_all(path, &data, &size);
-    if (st != KT_OK) {
-        const std::string why = kt_status_detail();
-        return kt_fail(KT_ERR_PARSE, "%s", why.c_str());
-    }
-    std::string p(path), base;
-    const size_t slash = p.find_last_of('/');
-    base = slash == std::string::npos ? "." : p.substr(0, slash);
-    try {
-        st = parse(path, (const unsigned char *)data, size, base, model);
-    } catch (...) {
-        std::free(data);
-        throw;
-    }
-    std::free(data);
-    return st;
-}
-
-} // namespace kt_gltf_internal
 
 extern "C" kt_gltf_read_options kt_gltf_read_options_default(void)
 {
@@ -702,93 +432,3 @@ extern "C" void kt_gltf_character_print(const kt_gltf_character *c, FILE *f)
                      c->animations[i].duration, c->animations[i].channel_count);
 }
 
-extern "C" kt_status kt_gltf_sample_nodes(const char *path, const char *animation, double time, kt_gltf_trs *out,
-                                          size_t node_count)
-{
-    try {
-        if (!path || !animation || !out)
-            return kt_fail(KT_ERR_INVALID_ARG, "gltf: NULL path, animation or out");
-        tinygltf::Model m;
-        kt_status st = kt_gltf_internal::load_file(path, &m);
-        if (st != KT_OK)
-            return st;
-        if ((st = check_buffers(path, m)) != KT_OK)
-            return st;
-        if (node_count != m.nodes.size())
-            return kt_fail(KT_ERR_INVALID_ARG, "%s: %zu nodes, out has room for %zu", path, m.nodes.size(),
-                           node_count);
-        for (size_t i = 0; i < node_count; ++i) {
-            Mat4 local;
-            if ((st = kt_gltf_internal::node_local(m.nodes[i], &local)) != KT_OK)
-                return st;
-            kt_xform x;
-            if ((st = decompose(path, i, node_label(m, i), local, &x, &out[i].s)) != KT_OK)
-                return st;
-            out[i].t = x.t;
-            out[i].q = x.q;
-        }
-        const tinygltf::Animation *an = nullptr;
-        for (size_t i = 0; i < m.animations.size() && !an; ++i)
-            if (m.animations[i].name == animation ||
-                (m.animations[i].name.empty() && ("animation" + std::to_string(i)) == animation))
-                an = &m.animations[i];
-        if (!an)
-            return kt_fail(KT_ERR_NOT_FOUND, "%s: no animation '%s'", path, animation);
-        for (const tinygltf::AnimationChannel &ch : an->channels) {
-            if (ch.sampler < 0 || (size_t)ch.sampler >= an->samplers.size() || ch.target_node < 0 ||
-                (size_t)ch.target_node >= node_count)
-                return kt_fail(KT_ERR_PARSE, "%s: animation '%s': a channel names a missing sampler or node", path,
-                               animation);
-            const tinygltf::AnimationSampler &s = an->samplers[(size_t)ch.sampler];
-            if (s.interpolation == "CUBICSPLINE")
-                return kt_fail(KT_ERR_UNSUPPORTED, "%s: animation '%s': CUBICSPLINE samplers are not sampled", path,
-                               animation);
-            const int w = ch.target_path == "rotation" ? 4 : ch.target_path == "weights" ? 0 : 3;
-            if (w == 0)
-                continue;
-            if (s.input < 0 || s.output < 0 || (size_t)s.input >= m.accessors.size() ||
-                (size_t)s.output >= m.accessors.size())
-                return kt_fail(KT_ERR_PARSE, "%s: animation '%s': a sampler names a missing accessor", path, animation);
-            const tinygltf::Accessor &in = m.accessors[(size_t)s.input], &o = m.accessors[(size_t)s.output];
-            if (in.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || o.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT ||
-                in.type != TINYGLTF_TYPE_SCALAR || tinygltf::GetNumComponentsInType((uint32_t)o.type) != w ||
-                in.count == 0 || o.count < in.count)
-                return kt_fail(KT_ERR_UNSUPPORTED, "%s: animation '%s': sampler accessors are not float keys/values",
-                               path, animation);
-            size_t k = 0;
-            float t0 = 0.0f, t1 = 0.0f;
-            read_floats(m, in, 0, &t0, 1);
-            double u = 0.0;
-            if (time > t0) {
-                for (k = 0; k + 1 < in.count; ++k) {
-                    read_floats(m, in, k + 1, &t1, 1);
-                    if (time < t1)
-                        break;
-                    t0 = t1;
-                }
-                if (k + 1 < in.count && s.interpolation != "STEP")
-                    u = (time - t0) / ((double)t1 - t0);
-            }
-            float a[4] = {0, 0, 0, 0}, b[4] = {0, 0, 0, 0};
-            read_floats(m, o, k, a, w);
-            read_floats(m, o, k + 1 < in.count ? k + 1 : k, b, w);
-            kt_gltf_trs &r = out[(size_t)ch.target_node];
-            if (w == 4) {
-                const kt_quat qa = kt_quat_normalize(kt_quat_make(a[0], a[1], a[2], a[3]));
-                const kt_quat qb = kt_quat_normalize(kt_quat_make(b[0], b[1], b[2], b[3]));
-                r.q = u > 0.0 ? kt_quat_slerp(qa, qb, u) : qa;
-            } else {
-                const kt_vec3 v = kt_vec3_lerp(kt_vec3_make(a[0], a[1], a[2]), kt_vec3_make(b[0], b[1], b[2]), u);
-                if (ch.target_path == "translation")
-                    r.t = v;
-                else
-                    r.s = v;
-            }
-        }
-        return KT_OK;
-    } catch (const std::bad_alloc &) {
-        return kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory", path ? path : "(null)");
-    } catch (...) {
-        return kt_fail(KT_ERR_INTERNAL, "%s: unexpected exception sampling", path ? path : "(null)");
-    }
-}
