@@ -1,7 +1,9 @@
 /* capture/extrinsics.c: multi-camera extrinsics from shared board views (extrinsics.h):
- * checks, views, timing and the offset search, relative poses, the spanning tree, the
- * initial estimate and the report. The bundle adjustment is bundle_ceres.cc. */
-#include "capture/extrinsics.h"
+ * the setup (input and option checks, the views and their board poses), the initial
+ * estimate, the world frame and the report. The camera graph (times, relative poses, the
+ * spanning tree) is extrinsics_tree.c, the frame-offset search extrinsics_offsets.c, the
+ * bundle adjustment bundle_ceres.cc. */
+#include "capture/extrinsics_internal.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -14,32 +16,6 @@
 #define DEFAULT_MIN_VIEW_POINTS 6
 #define DEFAULT_MIN_SHARED 3
 #define DEFAULT_MAX_OFFSET 10
-/* Samples within this angle of the rotation medoid enter the mean (step 3). */
-#define INLIER_ANGLE (2.0 * KT_PI / 180.0)
-
-typedef struct view {
-    size_t camera;
-    int64_t frame;
-    size_t first, count; /* into the sorted observation order */
-    bool ok;             /* enough points and the PnP succeeded */
-    kt_xform cam_from_board;
-    size_t time;         /* board-pose index */
-} view;
-
-typedef struct settings {
-    double loss_scale, outlier_px, tolerance;
-    size_t min_view_points, min_shared;
-    int max_iterations, threads, refine, estimate, max_offset;
-} settings;
-
-typedef struct ctx {
-    const kt_extrinsics_input *in;
-    settings s;
-    size_t *order; /* observation indices sorted by camera, frame, point */
-    view *views;
-    size_t view_count;
-    int64_t *shift; /* [camera_count] added to frame_offset */
-} ctx;
 
 static double now_seconds(void)
 {
@@ -76,23 +52,7 @@ static obs_key obs_key_of(const kt_extrinsics_input *in, size_t i)
     return k;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : (x > y ? 1 : 0);
-}
-
-static double rate_of(const kt_extrinsics_input *in, size_t c) { return in->rates ? in->rates[c] : 1.0; }
-
-static double view_time(const ctx *x, const view *v)
-{
-    const kt_extrinsics_input *in = x->in;
-    double off = in->time_offsets ? in->time_offsets[v->camera] : 0.0;
-    return (double)(v->frame + in->cameras[v->camera].frame_offset + x->shift[v->camera]) / rate_of(in, v->camera) +
-           off;
-}
-
-static kt_status check_input(const kt_extrinsics_input *in, const kt_extrinsics_options *o, settings *s)
+static kt_status check_input(const kt_extrinsics_input *in, const kt_extrinsics_options *o, kt__ext_settings *s)
 {
     if (in == NULL || in->cameras == NULL || in->board_points == NULL || in->observations == NULL)
         return kt_fail(KT_ERR_INVALID_ARG, "extrinsics: cameras, board points and observations are required");
@@ -102,7 +62,7 @@ static kt_status check_input(const kt_extrinsics_input *in, const kt_extrinsics_
     for (size_t c = 0; c < in->camera_count; ++c) {
         if (kt_camera_validate(&in->cameras[c]) != KT_OK)
             return kt_fail(KT_ERR_INVALID_ARG, "extrinsics: camera %zu: %s", c, kt_status_detail());
-        double r = rate_of(in, c);
+        double r = kt__ext_rate(in, c);
         if (!isfinite(r) || r <= 0.0)
             return kt_fail(KT_ERR_INVALID_ARG, "extrinsics: rates[%zu] = %g, expected finite and > 0", c, r);
         if (in->time_offsets && !isfinite(in->time_offsets[c]))
@@ -153,7 +113,7 @@ static kt_status check_input(const kt_extrinsics_input *in, const kt_extrinsics_
 }
 
 /* Sorts the observations into views and solves each view's board pose. */
-static kt_status build_views(ctx *x)
+static kt_status build_views(kt__ext_ctx *x)
 {
     const kt_extrinsics_input *in = x->in;
     size_t n = in->observation_count;
@@ -180,12 +140,12 @@ static kt_status build_views(ctx *x)
             in->observations[x->order[i - 1]].frame != in->observations[x->order[i]].frame)
             ++count;
     }
-    x->views = calloc(count ? count : 1, sizeof(view));
+    x->views = calloc(count ? count : 1, sizeof(kt__ext_view));
     if (x->views == NULL)
         return kt_fail(KT_ERR_OUT_OF_MEMORY, "extrinsics: out of memory");
     for (size_t i = 0, v = 0; i < n; ++v) {
         const kt_board_observation *b = &in->observations[x->order[i]];
-        view *w = &x->views[v];
+        kt__ext_view *w = &x->views[v];
         w->camera = b->camera, w->frame = b->frame, w->first = i;
         while (i < n && in->observations[x->order[i]].camera == b->camera && in->observations[x->order[i]].frame == b->frame)
             ++i;
@@ -201,7 +161,7 @@ static kt_status build_views(ctx *x)
         return kt_fail(KT_ERR_OUT_OF_MEMORY, "extrinsics: out of memory");
     }
     for (size_t v = 0; v < count; ++v) {
-        view *w = &x->views[v];
+        kt__ext_view *w = &x->views[v];
         if (w->count < x->s.min_view_points)
             continue;
         for (size_t k = 0; k < w->count; ++k) {
@@ -215,171 +175,9 @@ static kt_status build_views(ctx *x)
     return KT_OK;
 }
 
-/* Sum of squared pixel errors of a view's observations under cam_from_board, and how
- * many there are; a point that does not project counts 1e6 px (a score, never a report). */
-static double view_sq_error(const ctx *x, const view *w, kt_xform cam_from_board)
-{
-    const kt_extrinsics_input *in = x->in;
-    double sum = 0.0;
-    for (size_t k = 0; k < w->count; ++k) {
-        const kt_board_observation *b = &in->observations[x->order[w->first + k]];
-        double uv[2];
-        if (!kt_camera_project_camera(&in->cameras[w->camera], kt_xform_point(cam_from_board, in->board_points[b->point]),
-                                      uv, NULL))
-            sum += 1e12;
-        else
-            sum += (uv[0] - b->px[0]) * (uv[0] - b->px[0]) + (uv[1] - b->px[1]) * (uv[1] - b->px[1]);
-    }
-    return sum;
-}
-
-/* Robust average of n >= 1 rigid transforms (step 3 of extrinsics.h); scratch[n]. */
-static kt_xform robust_average(const kt_xform *s, size_t n, double *scratch)
-{
-    size_t best = 0;
-    double best_sum = INFINITY;
-    for (size_t i = 0; i < n; ++i) {
-        double sum = 0.0;
-        for (size_t j = 0; j < n; ++j)
-            sum += kt_quat_angle_between(s[i].q, s[j].q);
-        if (sum < best_sum)
-            best_sum = sum, best = i;
-    }
-    kt_quat m = s[best].q, acc = {0, 0, 0, 0};
-    for (size_t i = 0; i < n; ++i)
-        if (kt_quat_angle_between(m, s[i].q) <= INLIER_ANGLE)
-            acc = kt_quat_add(acc, kt_quat_dot(m, s[i].q) < 0.0 ? kt_quat_neg(s[i].q) : s[i].q);
-    kt_xform out;
-    out.q = kt_quat_normalize(acc);
-    double t[3];
-    for (int c = 0; c < 3; ++c) {
-        size_t j = 0;
-        for (size_t i = 0; i < n; ++i)
-            if (kt_quat_angle_between(m, s[i].q) <= INLIER_ANGLE)
-                scratch[j++] = c == 0 ? s[i].t.x : (c == 1 ? s[i].t.y : s[i].t.z);
-        qsort(scratch, j, sizeof(double), cmp_double);
-        t[c] = j % 2 ? scratch[j / 2] : 0.5 * (scratch[j / 2 - 1] + scratch[j / 2]);
-    }
-    out.t = kt_vec3_make(t[0], t[1], t[2]);
-    return out;
-}
-
-/* Pairs of usable views of cameras a and b at the same time under the current shifts:
- * writes a_from_b samples and the view pairs; returns the count (<= cap). */
-static size_t pair_samples(const ctx *x, size_t a, size_t b, kt_xform *samples, size_t (*pairs)[2], size_t cap)
-{
-    size_t n = 0;
-    for (size_t i = 0; i < x->view_count; ++i) {
-        const view *va = &x->views[i];
-        if (va->camera != a || !va->ok)
-            continue;
-        double ta = view_time(x, va);
-        for (size_t j = 0; j < x->view_count && n < cap; ++j) {
-            const view *vb = &x->views[j];
-            if (vb->camera != b || !vb->ok || fabs(view_time(x, vb) - ta) > x->s.tolerance)
-                continue;
-            samples[n] = kt_xform_mul(va->cam_from_board, kt_xform_inverse(vb->cam_from_board));
-            pairs[n][0] = i, pairs[n][1] = j;
-            ++n;
-            break;
-        }
-    }
-    return n;
-}
-
-typedef struct scratch {
-    kt_xform *samples;
-    size_t (*pairs)[2];
-    double *d;
-    double *errs;
-    size_t cap;
-} scratch;
-
-/* The offset search of extrinsics.h. */
-static kt_status search_offsets(ctx *x, scratch *sc, kt_extrinsics_camera_report *rep)
-{
-    size_t nc = x->in->camera_count;
-    bool *fixed = calloc(nc, sizeof(bool));
-    if (fixed == NULL)
-        return kt_fail(KT_ERR_OUT_OF_MEMORY, "extrinsics: out of memory");
-    fixed[0] = true;
-    for (size_t round = 1; round < nc; ++round) {
-        double best = INFINITY;
-        size_t best_c = 0;
-        int64_t best_s = 0;
-        for (size_t c = 1; c < nc; ++c) {
-            if (fixed[c])
-                continue;
-            for (int64_t sh = -x->s.max_offset; sh <= x->s.max_offset; ++sh) {
-                x->shift[c] = sh;
-                size_t ne = 0;
-                for (size_t d = 0; d < nc; ++d) {
-                    if (!fixed[d])
-                        continue;
-                    size_t n = pair_samples(x, c, d, sc->samples, sc->pairs, sc->cap);
-                    if (n == 0)
-                        continue;
-                    kt_xform c_from_d = robust_average(sc->samples, n, sc->d);
-                    for (size_t k = 0; k < n; ++k) {
-                        const view *vc = &x->views[sc->pairs[k][0]], *vd = &x->views[sc->pairs[k][1]];
-                        double e = view_sq_error(x, vc, kt_xform_mul(c_from_d, vd->cam_from_board));
-                        sc->errs[ne++] = sqrt(e / (double)vc->count);
-                    }
-                }
-                if (ne < x->s.min_shared)
-                    continue;
-                qsort(sc->errs, ne, sizeof(double), cmp_double);
-                double score = ne % 2 ? sc->errs[ne / 2] : 0.5 * (sc->errs[ne / 2 - 1] + sc->errs[ne / 2]);
-                if (score < best)
-                    best = score, best_c = c, best_s = sh;
-            }
-            x->shift[c] = 0;
-        }
-        if (best_c == 0)
-            break; /* the rest share nothing with the fixed cameras: the tree check names them */
-        fixed[best_c] = true;
-        x->shift[best_c] = best_s;
-        rep[best_c].offset_shift = best_s;
-        rep[best_c].offset_score = best;
-    }
-    free(fixed);
-    return KT_OK;
-}
-
-/* Assigns every usable view a board-pose index; times[] receives the cluster times
- * (the first view's time of each cluster); returns the count. */
-static size_t cluster_times(ctx *x, double *times)
-{
-    size_t n = 0;
-    for (size_t i = 0; i < x->view_count; ++i)
-        if (x->views[i].ok)
-            times[n++] = view_time(x, &x->views[i]);
-    qsort(times, n, sizeof(double), cmp_double);
-    size_t m = 0;
-    for (size_t i = 0; i < n; ++i)
-        if (m == 0 || times[i] - times[m - 1] > x->s.tolerance)
-            times[m++] = times[i];
-    for (size_t i = 0; i < x->view_count; ++i) {
-        view *w = &x->views[i];
-        if (!w->ok)
-            continue;
-        double t = view_time(x, w);
-        size_t lo = 0, hi = m; /* the last cluster start <= t */
-        while (hi - lo > 1) {
-            size_t mid = (lo + hi) / 2;
-            if (times[mid] <= t)
-                lo = mid;
-            else
-                hi = mid;
-        }
-        w->time = lo;
-    }
-    return m;
-}
-
 /* RMS of camera c's observations at the problem's poses; a point that does not project
  * is an outlier, left out of both RMS figures. */
-static void camera_rms(const ctx *x, const kt__bundle_problem *p, size_t c, double outlier_px, size_t *count,
+static void camera_rms(const kt__ext_ctx *x, const kt__bundle_problem *p, size_t c, double outlier_px, size_t *count,
                        double *rms, double *inlier_rms, size_t *outliers)
 {
     double sum = 0.0, sum_in = 0.0;
@@ -406,7 +204,7 @@ static void camera_rms(const ctx *x, const kt__bundle_problem *p, size_t c, doub
         *outliers = all - n_in;
 }
 
-static void total_rms(const ctx *x, const kt__bundle_problem *p, double *rms)
+static void total_rms(const kt__ext_ctx *x, const kt__bundle_problem *p, double *rms)
 {
     double sum = 0.0;
     size_t n = 0;
@@ -429,8 +227,8 @@ void kt_extrinsics_result_free(kt_extrinsics_result *r)
 
 /* Everything the solve allocates, freed together. */
 typedef struct owned {
-    ctx x;
-    scratch sc;
+    kt__ext_ctx x;
+    kt__ext_scratch sc;
     double *times;
     size_t *shared;
     kt_xform *rel, *cam_from_world, *world_from_board;
@@ -466,7 +264,7 @@ static const char *camera_list(const bool *bad, size_t n, char *buf, size_t size
 static kt_status solve(owned *o, const kt_extrinsics_input *in, const kt_extrinsics_options *options,
                        kt_extrinsics_result *out, double t0)
 {
-    ctx *x = &o->x;
+    kt__ext_ctx *x = &o->x;
     x->in = in;
     kt_status st = check_input(in, options, &x->s);
     if (st != KT_OK)
@@ -514,41 +312,13 @@ static kt_status solve(owned *o, const kt_extrinsics_input *in, const kt_extrins
                        names, x->s.min_view_points);
     }
 
-    if (x->s.estimate && (st = search_offsets(x, &o->sc, o->rep)) != KT_OK) {
+    if (x->s.estimate && (st = kt__ext_search_offsets(x, &o->sc, o->rep)) != KT_OK) {
         free(bad);
         return st;
     }
-    size_t nt = cluster_times(x, o->times);
+    size_t nt = kt__ext_cluster_times(x, o->times);
 
-    /* Relative poses of every pair with enough shared times (step 3). */
-    for (size_t a = 0; a < nc; ++a)
-        for (size_t b = a + 1; b < nc; ++b) {
-            size_t n = pair_samples(x, a, b, o->sc.samples, o->sc.pairs, o->sc.cap);
-            o->shared[a * nc + b] = o->shared[b * nc + a] = n;
-            if (n < x->s.min_shared)
-                continue;
-            o->rel[a * nc + b] = robust_average(o->sc.samples, n, o->sc.d);
-            o->rel[b * nc + a] = kt_xform_inverse(o->rel[a * nc + b]);
-        }
-    /* Prim's maximum spanning tree from camera 0 (step 4). */
-    for (size_t c = 0; c < nc; ++c)
-        bad[c] = c != 0, o->parent[c] = -1;
-    o->cam_from_world[0] = kt_xform_identity();
-    for (size_t round = 1; round < nc; ++round) {
-        size_t best = 0, ba = 0, bb = 0;
-        for (size_t a = 0; a < nc; ++a)
-            for (size_t b = 0; b < nc; ++b)
-                if (!bad[a] && bad[b] && o->shared[a * nc + b] >= x->s.min_shared && o->shared[a * nc + b] > best)
-                    best = o->shared[a * nc + b], ba = a, bb = b;
-        if (best == 0)
-            break;
-        bad[bb] = false;
-        o->parent[bb] = (int)ba;
-        o->cam_from_world[bb] = kt_xform_mul(o->rel[bb * nc + ba], o->cam_from_world[ba]);
-        o->rep[bb].parent = (int)ba;
-        o->rep[bb].shared_with_parent = best;
-    }
-    o->rep[0].parent = -1;
+    kt__ext_camera_tree(x, &o->sc, o->shared, o->rel, o->parent, o->cam_from_world, o->rep, bad);
     any = false;
     for (size_t c = 0; c < nc; ++c)
         any = any || bad[c];
@@ -575,7 +345,7 @@ static kt_status solve(owned *o, const kt_extrinsics_input *in, const kt_extrins
         return kt_fail(KT_ERR_OUT_OF_MEMORY, "extrinsics: out of memory");
     }
     for (size_t v = 0, k = 0; v < x->view_count; ++v) {
-        const view *w = &x->views[v];
+        const kt__ext_view *w = &x->views[v];
         if (!w->ok)
             continue;
         if (w->count > best_count[w->time]) {
