@@ -65,15 +65,14 @@ kt_status choose_skin(const char *name, const tinygltf::Model &m, const kt_gltf_
     return KT_OK;
 }
 
-kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_options &opt,
-                kt_gltf_character **out)
+// The node graph: each node's parent (rejecting a node with two parents and out-of-range
+// children), and world matrices by a walk down from the default scene's roots (every
+// parentless node without scenes); reached[] marks the nodes of the scene.
+kt_status node_graph(const char *name, const tinygltf::Model &m, std::vector<int> &parent, std::vector<Mat4> &world,
+                     std::vector<char> &reached)
 {
-    kt_status st = check_buffers(name, m);
-    if (st != KT_OK)
-        return st;
     const size_t nn = m.nodes.size();
-    // Parents, rejecting a node with two parents and out-of-range children.
-    std::vector<int> parent(nn, -1);
+    parent.assign(nn, -1);
     for (size_t i = 0; i < nn; ++i)
         for (int c : m.nodes[i].children) {
             if (c < 0 || (size_t)c >= nn)
@@ -83,9 +82,8 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
                                node_label(m, (size_t)c).c_str());
             parent[(size_t)c] = (int)i;
         }
-    // World matrices by a walk down from the scene's roots; reached[] marks the scene.
-    std::vector<Mat4> world(nn);
-    std::vector<char> reached(nn, 0);
+    world.assign(nn, Mat4());
+    reached.assign(nn, 0);
     std::vector<int> stack;
     const int scene = m.defaultScene >= 0 ? m.defaultScene : 0;
     if (!m.scenes.empty()) {
@@ -111,9 +109,8 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
             return kt_fail(KT_ERR_PARSE, "%s: node %zu is listed twice in the scene", name, i);
         reached[i] = 1;
         Mat4 local;
-        st = kt_gltf_internal::node_local(m.nodes[i], &local);
-        if (st != KT_OK)
-            {
+        const kt_status st = kt_gltf_internal::node_local(m.nodes[i], &local);
+        if (st != KT_OK) {
             const std::string why = kt_status_detail();
             return kt_fail(st, "%s: node %zu '%s': %s", name, i, node_label(m, i).c_str(), why.c_str());
         }
@@ -121,15 +118,20 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
         for (int c : m.nodes[i].children)
             stack.push_back(c);
     }
+    return KT_OK;
+}
 
-    size_t skin = 0;
-    st = choose_skin(name, m, opt, &skin);
-    if (st != KT_OK)
-        return st;
+// The joints of skin `skin`, each a node of the scene listed once (joint_of_node: the
+// joint index of each node, -1 for the others), and their inverse bind matrices
+// (column-major, skin order; identity when the skin has none).
+kt_status skin_joints(const char *name, const tinygltf::Model &m, size_t skin, const std::vector<char> &reached,
+                      std::vector<int> &joint_of_node, std::vector<double> &ibm)
+{
+    const size_t nn = m.nodes.size();
     const tinygltf::Skin &sk = m.skins[skin];
     if (sk.joints.empty())
         return kt_fail(KT_ERR_PARSE, "%s: skin %zu has no joints", name, skin);
-    std::vector<int> joint_of_node(nn, -1);
+    joint_of_node.assign(nn, -1);
     for (size_t j = 0; j < sk.joints.size(); ++j) {
         const int n = sk.joints[j];
         if (n < 0 || (size_t)n >= nn)
@@ -142,7 +144,7 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
             return kt_fail(KT_ERR_PARSE, "%s: skin %zu lists node %d twice", name, skin, n);
         joint_of_node[(size_t)n] = (int)j;
     }
-    std::vector<double> ibm(sk.joints.size() * 16, 0.0);
+    ibm.assign(sk.joints.size() * 16, 0.0);
     for (size_t j = 0; j < sk.joints.size(); ++j)
         for (int k = 0; k < 4; ++k)
             ibm[j * 16 + (size_t)k * 5] = 1.0;
@@ -162,6 +164,61 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
                 ibm[j * 16 + (size_t)k] = f[k];
         }
     }
+    return KT_OK;
+}
+
+// Name, duration and channel count of every animation in the file (for inspect).
+void clip_infos(const tinygltf::Model &m, kt_gltf_character *c)
+{
+    c->animation_count = m.animations.size();
+    for (size_t i = 0; i < m.animations.size(); ++i) {
+        const tinygltf::Animation &an = m.animations[i];
+        kt_gltf_clip_info &ci = c->animations[i];
+        if (an.name.empty())
+            std::snprintf(ci.name, sizeof ci.name, "animation%zu", i);
+        else
+            std::snprintf(ci.name, sizeof ci.name, "%s", an.name.c_str());
+        ci.channel_count = an.channels.size();
+        for (const tinygltf::AnimationSampler &s : an.samplers) {
+            if (s.input < 0 || (size_t)s.input >= m.accessors.size())
+                continue;
+            const tinygltf::Accessor &a = m.accessors[(size_t)s.input];
+            if (a.maxValues.size() == 1)
+                ci.duration = std::fmax(ci.duration, a.maxValues[0]);
+            else if (a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT && a.type == TINYGLTF_TYPE_SCALAR)
+                for (size_t k = 0; k < a.count; ++k) {
+                    float t;
+                    read_floats(m, a, k, &t, 1);
+                    ci.duration = std::fmax(ci.duration, (double)t);
+                }
+        }
+    }
+}
+
+kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_options &opt,
+                kt_gltf_character **out)
+{
+    kt_status st = check_buffers(name, m);
+    if (st != KT_OK)
+        return st;
+    const size_t nn = m.nodes.size();
+    std::vector<int> parent;
+    std::vector<Mat4> world;
+    std::vector<char> reached;
+    st = node_graph(name, m, parent, world, reached);
+    if (st != KT_OK)
+        return st;
+
+    size_t skin = 0;
+    st = choose_skin(name, m, opt, &skin);
+    if (st != KT_OK)
+        return st;
+    const tinygltf::Skin &sk = m.skins[skin];
+    std::vector<int> joint_of_node;
+    std::vector<double> ibm;
+    st = skin_joints(name, m, skin, reached, joint_of_node, ibm);
+    if (st != KT_OK)
+        return st;
 
     // Rigid world frames of the joints and of their glTF parents.
     Built b;
@@ -304,29 +361,7 @@ kt_status build(const char *name, const tinygltf::Model &m, const kt_gltf_read_o
             if (it != p.attributes.end() && it->second >= 0 && (size_t)it->second < m.accessors.size())
                 c->vertex_count += m.accessors[(size_t)it->second].count;
         }
-    c->animation_count = m.animations.size();
-    for (size_t i = 0; i < m.animations.size(); ++i) {
-        const tinygltf::Animation &an = m.animations[i];
-        kt_gltf_clip_info &ci = c->animations[i];
-        if (an.name.empty())
-            std::snprintf(ci.name, sizeof ci.name, "animation%zu", i);
-        else
-            std::snprintf(ci.name, sizeof ci.name, "%s", an.name.c_str());
-        ci.channel_count = an.channels.size();
-        for (const tinygltf::AnimationSampler &s : an.samplers) {
-            if (s.input < 0 || (size_t)s.input >= m.accessors.size())
-                continue;
-            const tinygltf::Accessor &a = m.accessors[(size_t)s.input];
-            if (a.maxValues.size() == 1)
-                ci.duration = std::fmax(ci.duration, a.maxValues[0]);
-            else if (a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT && a.type == TINYGLTF_TYPE_SCALAR)
-                for (size_t k = 0; k < a.count; ++k) {
-                    float t;
-                    read_floats(m, a, k, &t, 1);
-                    ci.duration = std::fmax(ci.duration, (double)t);
-                }
-        }
-    }
+    clip_infos(m, c);
     int len = std::snprintf(c->note, sizeof c->note, "Y up, metres");
     if (std::fabs(root_scale - 1.0) > 1e-6 && len > 0 && (size_t)len < sizeof c->note)
         len += std::snprintf(c->note + len, sizeof c->note - (size_t)len,
