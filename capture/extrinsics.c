@@ -11,18 +11,13 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/clock.h"
+
 #define DEFAULT_LOSS_SCALE 1.0
 #define DEFAULT_MAX_ITERATIONS 100
 #define DEFAULT_MIN_VIEW_POINTS 6
 #define DEFAULT_MIN_SHARED 3
 #define DEFAULT_MAX_OFFSET 10
-
-static double now_seconds(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* Observations are sorted through keys that carry their index (qsort has no context
  * argument in C11, and a file-level pointer would make concurrent solves unsafe). */
@@ -412,7 +407,7 @@ static kt_status solve(owned *o, const kt_extrinsics_input *in, const kt_extrins
     r.rms_before = rms_before, r.rms_after = rms_after;
     r.iterations = bs.iterations, r.solve_time = bs.solve_time, r.converged = bs.converged;
     memcpy(r.message, bs.message, sizeof r.message);
-    r.total_time = now_seconds() - t0;
+    r.total_time = kt_clock_seconds() - t0;
     *out = r;
     return KT_OK;
 }
@@ -420,7 +415,7 @@ static kt_status solve(owned *o, const kt_extrinsics_input *in, const kt_extrins
 kt_status kt_extrinsics_solve(const kt_extrinsics_input *input, const kt_extrinsics_options *options,
                               kt_extrinsics_result *out)
 {
-    double t0 = now_seconds();
+    double t0 = kt_clock_seconds();
     if (out == NULL)
         return kt_fail(KT_ERR_INVALID_ARG, "extrinsics: out is required");
     owned o;

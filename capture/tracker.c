@@ -9,13 +9,7 @@
 #include <time.h>
 
 #include "capture/tracker_internal.h"
-
-static double kt__now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "core/clock.h"
 
 void kt_track_report_free(kt_track_report *r)
 {
@@ -370,9 +364,9 @@ static kt_status kt__merge(kt__trk *trk, const kt_track_input *in, const kt_trac
             heads[c] = h->kind == KT__SLOT_FRAME && h->capture_frame == f ? h : NULL;
         }
         if (!o->no_recall) {
-            double t0 = kt__now();
+            double t0 = kt_clock_seconds();
             kt_status s = kt__trk_cross_recall(cross, trk->cams, nc, heads, rows->s, rows->frames, f);
-            cross->seconds += kt__now() - t0;
+            cross->seconds += kt_clock_seconds() - t0;
             if (s != KT_OK)
                 return s;
         }
@@ -395,18 +389,18 @@ static kt_status kt__merge(kt__trk *trk, const kt_track_input *in, const kt_trac
         kt_status s = kt__rows_reach(rows, (size_t)f + 1, nt);
         if (s != KT_OK)
             return s;
-        double t0 = kt__now();
+        double t0 = kt_clock_seconds();
         kt__trk_pose_frame(ps, f, views, view_count, &rows->s[(size_t)f * nt]);
-        *seconds_pose += kt__now() - t0;
+        *seconds_pose += kt_clock_seconds() - t0;
         for (size_t c = 0; c < nc; ++c) {
             kt__trk_slot *h = heads[c];
             if (!h)
                 continue;
             if (trk->cams[c].overlay) {
-                double t1 = kt__now();
+                double t1 = kt_clock_seconds();
                 kt__trk_draw_detections(h->img, h->d, h->count);
                 s = kt_video_writer_write_gray(trk->cams[c].overlay, h->img);
-                trk->cams[c].rep.seconds_overlay += kt__now() - t1;
+                trk->cams[c].rep.seconds_overlay += kt_clock_seconds() - t1;
                 if (s != KT_OK)
                     return s;
             }
@@ -420,7 +414,7 @@ static kt_status kt__merge(kt__trk *trk, const kt_track_input *in, const kt_trac
 kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *opts, kt_progress *progress,
                           kt_marker_tracks **out, kt_track_report *report)
 {
-    double t_start = kt__now();
+    double t_start = kt_clock_seconds();
     if (report)
         memset(report, 0, sizeof *report);
     if (!out)
@@ -529,11 +523,11 @@ kt_status kt_track_videos(const kt_track_input *in, const kt_tracker_options *op
     if (rows.frames)
         memcpy(tracks->samples, rows.s, rows.frames * nt * sizeof *rows.s);
     if (!o.no_filter && rows.frames > 0) {
-        double t0 = kt__now();
+        double t0 = kt_clock_seconds();
         if ((s = kt_track_filter_options_validate(&o.filter, rate)) != KT_OK ||
             (s = kt_track_filter_run(tracks, &o.filter, oc, filled)) != KT_OK)
             goto done;
-        seconds_filter = kt__now() - t0;
+        seconds_filter = kt_clock_seconds() - t0;
     }
     for (size_t c = 0; c < nc; ++c)
         if (trk.cams[c].overlay) {
@@ -586,7 +580,7 @@ done:
         report->seconds_cross_recall = cross.seconds;
         report->seconds_pose = seconds_pose;
         report->seconds_filter = seconds_filter;
-        report->seconds_total = kt__now() - t_start;
+        report->seconds_total = kt_clock_seconds() - t_start;
         report->threads = o.threads;
     }
     if (trk.cams)

@@ -7,13 +7,7 @@
 #include <time.h>
 
 #include "capture/tracker_internal.h"
-
-static double kt__now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
+#include "core/clock.h"
 
 static void *kt__decode_main(void *arg)
 {
@@ -28,10 +22,10 @@ static void *kt__decode_main(void *arg)
         }
         size_t at = (d->head + d->count) % KT__DEC_RING;
         pthread_mutex_unlock(&d->mu);
-        double t0 = kt__now(), ts = 0.0;
+        double t0 = kt_clock_seconds(), ts = 0.0;
         int end = 0;
         kt_status s = kt_video_read_gray(d->reader, d->img[at], &ts, &end);
-        double dt = kt__now() - t0;
+        double dt = kt_clock_seconds() - t0;
         pthread_mutex_lock(&d->mu);
         d->seconds += dt;
         d->time[at] = ts;

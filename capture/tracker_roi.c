@@ -17,19 +17,13 @@
 #include <time.h>
 
 #include "capture/tracker_internal.h"
+#include "core/clock.h"
 
 #define KT__ALIGN 16
 /* A region's detection keeps this much from a cut edge of the region: px plus a fraction
  * of the tag's size (about one cell of tag36h11's quiet ring). */
 #define KT__EDGE_MARGIN_PX 2.0
 #define KT__EDGE_MARGIN_FRACTION 0.15
-
-static double kt__now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 void kt_track_clock_init(kt_track_clock *c, double rate)
 {
@@ -338,7 +332,7 @@ static kt_status kt__redo(kt__trk_cam *c, const kt_image *img, size_t *count)
 kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, size_t *count_out)
 {
     c->redo_count = 0;
-    double t0 = kt__now();
+    double t0 = kt_clock_seconds();
     size_t count = 0;
     double area = 1.0;
     size_t nb = 0;
@@ -372,7 +366,7 @@ kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, siz
     qsort(c->acc, count, sizeof c->acc[0], kt__cmp_det);
     kt__update_seen(c, k, count);
     c->rep.detections += count;
-    c->rep.seconds_detect += kt__now() - t0;
+    c->rep.seconds_detect += kt_clock_seconds() - t0;
     *count_out = count;
     return KT_OK;
 }
@@ -381,12 +375,12 @@ kt_status kt__trk_cam_step(kt__trk_cam *c, kt__trk_slot *slot)
 {
     int64_t k = 0;
     for (;;) {
-        double t0 = kt__now(), ts = 0.0;
+        double t0 = kt_clock_seconds(), ts = 0.0;
         int end = 0;
         kt_status s = c->decoder ? kt__trk_decoder_next(c->decoder, &c->frame, &ts, &end)
                                  : kt_video_read_gray(c->reader, c->frame, &ts, &end);
         if (!c->decoder)
-            c->rep.seconds_decode += kt__now() - t0;
+            c->rep.seconds_decode += kt_clock_seconds() - t0;
         if (s != KT_OK)
             return s;
         if (end) {

@@ -20,6 +20,7 @@
 #include "cli/cli.h"
 #include "cli/pipeline.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "core/progress.h"
@@ -63,13 +64,6 @@ typedef struct kt__take {
     int status; /* -1: not run, 0 ok, else the exit code */
     double t0, seconds;
 } kt__take;
-
-static double kt__now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static kt_status kt__load(const char *manifest, const char *out, kt__take *takes, size_t *count, char *base)
 {
@@ -286,13 +280,13 @@ int kt_cmd_batch(int argc, char **argv)
     }
     size_t first = take ? (size_t)take - 1 : 0, last = take ? (size_t)take : n;
     size_t next = first, running = 0, done = 0, failed = 0;
-    double t0 = kt__now();
+    double t0 = kt_clock_seconds();
     kt_progress bar;
     kt_progress_begin(&bar, "takes", last - first);
     while (done < last - first) {
         while (running < (size_t)jobs && next < last) {
             kt__take *t = &takes[next++];
-            t->t0 = kt__now();
+            t->t0 = kt_clock_seconds();
             t->pid = kt__spawn(t, base, force);
             if (t->pid < 0) {
                 t->status = KT_EXIT_FAILURE;
@@ -317,7 +311,7 @@ int kt_cmd_batch(int argc, char **argv)
             kt__take *t = &takes[i];
             if (t->pid != pid || t->status >= 0)
                 continue;
-            t->seconds = kt__now() - t->t0;
+            t->seconds = kt_clock_seconds() - t->t0;
             t->status = WIFEXITED(ws) ? WEXITSTATUS(ws) : 128 + (WIFSIGNALED(ws) ? WTERMSIG(ws) : 0);
             --running;
             ++done;
@@ -334,7 +328,7 @@ int kt_cmd_batch(int argc, char **argv)
     for (size_t i = first; i < last; ++i)
         kt__row(&takes[i]);
     printf("%zu take%s, %zu failed, %.1f s with -j %ld; outputs in %s\n", last - first, last - first == 1 ? "" : "s",
-           failed, kt__now() - t0, jobs, out);
+           failed, kt_clock_seconds() - t0, jobs, out);
     free(takes);
     return failed ? KT_EXIT_FAILURE : KT_EXIT_OK;
 }

@@ -10,6 +10,7 @@
 #include "cli/args.h"
 #include "cli/cli.h"
 #include "cli/pipeline.h"
+#include "core/clock.h"
 #include "core/log.h"
 
 #define KT__DEMO_DIR "kinetag-demo"
@@ -46,13 +47,6 @@ static void kt__demo_help(FILE *out)
             "\n"
             "example:\n"
             "  kinetag demo -o demo-out\n");
-}
-
-static double kt__now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 /* The demo's take (also what tests/cli/test_demo.c checks). */
@@ -100,7 +94,7 @@ int kt_cmd_demo(int argc, char **argv)
         out = KT__DEMO_DIR;
         KT_LOG_INFO("demo: writing into ./%s (choose another folder with -o DIR)", out);
     }
-    double t0 = kt__now();
+    double t0 = kt_clock_seconds();
     kt_project p;
     kt_status s = kt__demo_project(&p);
     kt_pipeline_options o = {force, 0};
@@ -115,7 +109,7 @@ int kt_cmd_demo(int argc, char **argv)
         /* The results are the demo's output: printed on stdout, not through the log. */
         printf("kinetag demo: built-in walk, %zu frames at %g Hz, %d cameras %dx%d, 36 large tags\n", f->frames,
                f->frame_rate, KT__DEMO_CAMERAS, KT__DEMO_WIDTH, KT__DEMO_HEIGHT);
-        printf("  stages: %zu ran, %zu up to date; wall time %.1f s\n", res.ran, res.skipped, kt__now() - t0);
+        printf("  stages: %zu ran, %zu up to date; wall time %.1f s\n", res.ran, res.skipped, kt_clock_seconds() - t0);
         printf("  tracking:   %.1f %% of tag-frames tracked; tag position error mean %.1f mm, p95 %.1f mm\n",
                100.0 * f->tracked_fraction, acc.tag_error_mm, acc.tag_error_p95_mm);
         printf("  actor:      marker RMS %.1f mm (calibration %.1f mm); vs truth: joint angles RMS %.2f deg over the "

@@ -1,5 +1,6 @@
 #include "core/progress.h"
 
+#include "core/clock.h"
 #include "core/log.h"
 
 #include <stdlib.h>
@@ -10,9 +11,7 @@
 static double kt__progress_monotonic(void *user)
 {
     (void)user;
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+    return kt_clock_seconds();
 }
 
 static double kt__progress_now(const kt_progress *p) { return p->opt.clock(p->opt.clock_user); }

@@ -8,6 +8,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/clock.h"
 #include "retarget/actor.h"
 #include "retarget/actor_calibrate_internal.h"
 #include "solver/fk.h"
@@ -18,13 +19,6 @@
  * prismatic DoFs) beyond a limit, and the width of its quadratic zone (pseudo-Huber,
  * linear beyond): 1 deg beyond a limit costs as much as a sample one position sigma off. */
 #define KT__LIMIT_SIGMA 1e-2
-
-static double kt__now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static kt_status kt__resolve(const kt_actor_calibrate_options *in, kt_actor_calibrate_options *o)
 {
@@ -97,7 +91,7 @@ kt_status kt_actor_calibrate(const kt_marker_tracks *tracks, const kt_markerset 
 {
     if (!tracks || !ms || (!out_ms && !out_skel && !report))
         return kt_fail(KT_ERR_INVALID_ARG, "kt_actor_calibrate: tracks, markerset and an output are required");
-    const double t0 = kt__now();
+    const double t0 = kt_clock_seconds();
     kt_actor_calibrate_options o;
     kt_status st = kt__resolve(options, &o);
     if (st != KT_OK)
@@ -305,7 +299,7 @@ kt_status kt_actor_calibrate(const kt_marker_tracks *tracks, const kt_markerset 
             }
         }
     }
-    rep.seconds = kt__now() - t0;
+    rep.seconds = kt_clock_seconds() - t0;
     if (out_ms)
         *out_ms = cal, cal = NULL;
     if (out_skel)

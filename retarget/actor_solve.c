@@ -7,6 +7,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/clock.h"
 #include "solver/fk.h"
 
 struct kt_actor_solver {
@@ -20,13 +21,6 @@ struct kt_actor_solver {
     double *robust_pw, *robust_ow; /* [binding->count]: the final robust factors */
     kt_xform *world;        /* [joint_count] */
 };
-
-static double kt__now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 static kt_status kt__resolve(const kt_actor_solve_options *in, kt_actor_solve_options *o)
 {
@@ -246,7 +240,7 @@ kt_status kt_actor_solve_clip(const kt_skeleton *skel, const kt_actor_binding *b
         return kt_fail(KT_ERR_INVALID_ARG, "kt_actor_solve_clip: skeleton, binding, tracks and out are required");
     if (tracks->frame_count == 0)
         return kt_fail(KT_ERR_INVALID_ARG, "kt_actor_solve_clip: the tracks have no frames");
-    const double t0 = kt__now();
+    const double t0 = kt_clock_seconds();
     kt_actor_solver *s = NULL;
     kt_motion *m = NULL;
     double *prev = NULL;
@@ -291,7 +285,7 @@ kt_status kt_actor_solve_clip(const kt_skeleton *skel, const kt_actor_binding *b
     }
     if (sum.solved)
         sum.rms_mean /= (double)sum.solved;
-    sum.seconds = kt__now() - t0;
+    sum.seconds = kt_clock_seconds() - t0;
     free(prev);
     kt_actor_solver_destroy(s);
     if (st != KT_OK) {

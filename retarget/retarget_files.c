@@ -7,6 +7,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "core/clock.h"
 #include "datasets/bvh.h"
 #include "datasets/gltf_animate.h"
 #include "datasets/gltf_read.h"
@@ -17,13 +18,6 @@
 #include "retarget/retarget_measure.h"
 
 #define KT__PI 3.14159265358979323846
-
-static double kt__now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* Re-fails with "what: <detail>"; a NOT_FOUND (no skin, no hips) becomes INVALID_ARG:
  * the file was read but cannot be retargeted. */
@@ -103,7 +97,7 @@ static int kt__name_taken(const char *name, const kt__clip *clips, size_t n, con
 static kt_status kt__one(const kt_retarget_source *src, const kt_gltf_character *ch, const kt_bonemap *tm,
                          const kt_retarget_files_options *o, kt__clip *c, kt_retarget_clip_report *r)
 {
-    const double t0 = kt__now();
+    const double t0 = kt_clock_seconds();
     char what[1200];
     snprintf(what, sizeof what, "%s", src->path ? src->path : c->name);
     kt_motion *read = NULL, *cut = NULL;
@@ -216,7 +210,7 @@ static kt_status kt__one(const kt_retarget_source *src, const kt_gltf_character 
             goto done;
         r->keys_after = c->reduced->keys_after;
     }
-    r->seconds = kt__now() - t0;
+    r->seconds = kt_clock_seconds() - t0;
 done:
     kt_motion_destroy(cut);
     kt_motion_destroy(read);

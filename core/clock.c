@@ -1,0 +1,11 @@
+/* core/clock.c: kt_clock_seconds (core/clock.h). */
+#include "core/clock.h"
+
+#include <time.h>
+
+double kt_clock_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
