@@ -1,5 +1,8 @@
 /* cli/pipeline_run.c: kt_pipeline_run (cli/pipeline.h): the stages in order, each skipped
- * when its stamp says its inputs and options are those of its last run. */
+ * when its stamp says its inputs and options are those of its last run; the run's state and
+ * stage helpers and the JSON/path helpers of cli/pipeline_internal.h; the synth, track, actor
+ * and retarget stages. The outputs after them (figures, summary.json, report) are in
+ * cli/pipeline_outputs.c. */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -9,8 +12,6 @@
 
 #include "cli/pipeline.h"
 #include "cli/pipeline_internal.h"
-#include "cli/pipeline_report.h"
-#include "cli/report.h"
 #include "core/atomic_file.h"
 #include "core/log.h"
 #include "datasets/bvh.h"
@@ -59,38 +60,17 @@ static double kt__now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static double kt__num(const json_t *o, const char *key)
-{
-    const json_t *v = json_object_get(o, key);
-    return json_is_number(v) ? json_number_value(v) : NAN;
-}
+json_t *kt_pipeline__real(double v) { return isfinite(v) ? json_real(v) : json_null(); }
 
-static json_t *kt__real(double v) { return isfinite(v) ? json_real(v) : json_null(); }
+/* ---- the stage helpers (cli/pipeline_internal.h) ------------------------------------ */
 
-/* ---- the run's state -------------------------------------------------------------- */
-
-typedef struct kt__run {
-    const kt_project *p;
-    const char *dir;
-    int force;
-    kt_pipeline_result *res;
-    double t0;
-    /* resolved inputs */
-    size_t camera_count;
-    char videos[KT_PROJECT_MAX_CAMERAS][KT_PATH_MAX];
-    char camera_files[KT_PROJECT_MAX_CAMERAS][KT_PATH_MAX];
-    char markerset[KT_PATH_MAX];
-    char names[KT_PROJECT_MAX_CHARACTERS][KT_PROJECT_NAME_MAX];
-    char sources[KT_PROJECT_MAX_CHARACTERS][KT_PATH_MAX];
-} kt__run;
-
-static char *kt__path(kt__run *r, char *buf, const char *name)
+char *kt_pipeline__path(kt_pipeline__run *r, char *buf, const char *name)
 {
     kt_pipeline__join(buf, r->dir, name);
     return buf;
 }
 
-static kt_pipeline_stage_result *kt__stage(kt__run *r, const char *name)
+kt_pipeline_stage_result *kt_pipeline__stage(kt_pipeline__run *r, const char *name)
 {
     kt_pipeline_stage_result *sr = &r->res->stages[r->res->stage_count++];
     memset(sr, 0, sizeof *sr);
@@ -99,9 +79,8 @@ static kt_pipeline_stage_result *kt__stage(kt__run *r, const char *name)
     return sr;
 }
 
-/* 1 when the stage is up to date (and is recorded as skipped). */
-static int kt__up_to_date(kt__run *r, kt_pipeline_stage_result *sr, const kt_stamp *st, const char *stamp_path,
-                          const char *const *outs, size_t n)
+int kt_pipeline__up_to_date(kt_pipeline__run *r, kt_pipeline_stage_result *sr, const kt_stamp *st,
+                            const char *stamp_path, const char *const *outs, size_t n)
 {
     if (r->force || !kt_stamp_matches(st, stamp_path, outs, n))
         return 0;
@@ -111,7 +90,8 @@ static int kt__up_to_date(kt__run *r, kt_pipeline_stage_result *sr, const kt_sta
     return 1;
 }
 
-static kt_status kt__done(kt__run *r, kt_pipeline_stage_result *sr, const kt_stamp *st, const char *stamp_path)
+kt_status kt_pipeline__done(kt_pipeline__run *r, kt_pipeline_stage_result *sr, const kt_stamp *st,
+                            const char *stamp_path)
 {
     kt_status s = kt_stamp_commit(st, stamp_path);
     sr->state = KT_STAGE_RAN;
@@ -123,13 +103,13 @@ static kt_status kt__done(kt__run *r, kt_pipeline_stage_result *sr, const kt_sta
 
 /* ---- synth -------------------------------------------------------------------------- */
 
-static kt_status kt__stage_synth(kt__run *r)
+static kt_status kt__stage_synth(kt_pipeline__run *r)
 {
     const kt_project *p = r->p;
     char sdir[KT_PATH_MAX], stamp_path[KT_PATH_MAX], buf[KT_PATH_MAX];
-    kt__path(r, sdir, "synth");
-    kt__path(r, stamp_path, "stamps/synth.stamp");
-    kt_pipeline_stage_result *sr = kt__stage(r, "synth");
+    kt_pipeline__path(r, sdir, "synth");
+    kt_pipeline__path(r, stamp_path, "stamps/synth.stamp");
+    kt_pipeline_stage_result *sr = kt_pipeline__stage(r, "synth");
     /* The camera count decides the outputs: a rig file says it, else the project does. */
     size_t n = p->synth_cameras ? p->synth_cameras : 2;
     kt_status s = KT_OK;
@@ -165,10 +145,10 @@ static kt_status kt__stage_synth(kt__run *r)
     kt_pipeline__join(outs[no++], sdir, "markerset.json");
     for (size_t i = 0; i < no; ++i)
         outp[i] = outs[i];
-    if (s == KT_OK && !kt__up_to_date(r, sr, &st, stamp_path, outp, no)) {
+    if (s == KT_OK && !kt_pipeline__up_to_date(r, sr, &st, stamp_path, outp, no)) {
         s = kt_pipeline_synth(p, sdir);
         if (s == KT_OK)
-            s = kt__done(r, sr, &st, stamp_path);
+            s = kt_pipeline__done(r, sr, &st, stamp_path);
     }
     kt_stamp_free(&st);
     if (s == KT_OK) {
@@ -184,16 +164,16 @@ static kt_status kt__stage_synth(kt__run *r)
 
 /* ---- track -------------------------------------------------------------------------- */
 
-static kt_status kt__stage_track(kt__run *r)
+static kt_status kt__stage_track(kt_pipeline__run *r)
 {
     const kt_project *p = r->p;
     char stamp_path[KT_PATH_MAX], side[KT_PATH_MAX], trc[KT_PATH_MAX], fig[KT_PATH_MAX], ov[KT_PATH_MAX];
-    kt__path(r, stamp_path, "stamps/track.stamp");
-    kt__path(r, side, "tracks");
-    kt__path(r, trc, "tracks.trc");
-    kt__path(r, fig, "track.json");
-    kt__path(r, ov, "overlay");
-    kt_pipeline_stage_result *sr = kt__stage(r, "track");
+    kt_pipeline__path(r, stamp_path, "stamps/track.stamp");
+    kt_pipeline__path(r, side, "tracks");
+    kt_pipeline__path(r, trc, "tracks.trc");
+    kt_pipeline__path(r, fig, "track.json");
+    kt_pipeline__path(r, ov, "overlay");
+    kt_pipeline_stage_result *sr = kt_pipeline__stage(r, "track");
     kt_stamp st;
     kt_stamp_init(&st, "track");
     kt_status s = KT_OK;
@@ -213,7 +193,7 @@ static kt_status kt__stage_track(kt__run *r)
     if (p->quad_decimate != 0.0)
         kt_stamp_add_option(&st, "quad_decimate", "%.17g", p->quad_decimate);
     const char *outs[] = {side, trc, fig};
-    if (s == KT_OK && !kt__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
+    if (s == KT_OK && !kt_pipeline__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
         kt_track_job job;
         memset(&job, 0, sizeof job);
         job.camera_count = r->camera_count;
@@ -231,7 +211,7 @@ static kt_status kt__stage_track(kt__run *r)
         job.figures_path = fig;
         s = kt_pipeline_track(&job, NULL);
         if (s == KT_OK)
-            s = kt__done(r, sr, &st, stamp_path);
+            s = kt_pipeline__done(r, sr, &st, stamp_path);
     }
     kt_stamp_free(&st);
     return s;
@@ -257,14 +237,14 @@ static kt_status kt__actor_figures(const char *path, const kt_actor_result *a)
     json_object_set_new(root, "solved", json_integer((json_int_t)a->summary.solved));
     json_object_set_new(root, "converged", json_integer((json_int_t)a->summary.converged));
     json_object_set_new(root, "frame_rate", json_real(a->motion->frame_rate));
-    json_object_set_new(root, "marker_rms_mm", kt__real(1e3 * a->summary.rms_mean));
-    json_object_set_new(root, "marker_max_mm", kt__real(1e3 * a->summary.marker_max));
+    json_object_set_new(root, "marker_rms_mm", kt_pipeline__real(1e3 * a->summary.rms_mean));
+    json_object_set_new(root, "marker_max_mm", kt_pipeline__real(1e3 * a->summary.marker_max));
     json_object_set_new(root, "calibrated", json_boolean(a->calibrated));
     if (a->calibrated)
         json_object_set_new(root, "calibration",
                             json_pack("{s:o, s:o, s:i, s:i, s:f, s:b}", "rms_before_mm",
-                                      kt__real(1e3 * a->calibration.rms_before), "rms_after_mm",
-                                      kt__real(1e3 * a->calibration.rms_after), "frames",
+                                      kt_pipeline__real(1e3 * a->calibration.rms_before), "rms_after_mm",
+                                      kt_pipeline__real(1e3 * a->calibration.rms_after), "frames",
                                       (json_int_t)a->calibration.frames, "iterations", a->calibration.iterations,
                                       "height", a->calibration.height, "converged", a->calibration.converged));
     json_object_set_new(root, "residual_rms_mm", rms);
@@ -272,16 +252,16 @@ static kt_status kt__actor_figures(const char *path, const kt_actor_result *a)
     return kt_pipeline__write_json(path, root);
 }
 
-static kt_status kt__stage_actor(kt__run *r)
+static kt_status kt__stage_actor(kt_pipeline__run *r)
 {
     const kt_project *p = r->p;
     char stamp_path[KT_PATH_MAX], side[KT_PATH_MAX], bvh[KT_PATH_MAX], msp[KT_PATH_MAX], fig[KT_PATH_MAX];
-    kt__path(r, stamp_path, "stamps/actor.stamp");
-    kt__path(r, side, "tracks");
-    kt__path(r, bvh, "actor.bvh");
-    kt__path(r, msp, "actor_markerset.json");
-    kt__path(r, fig, "actor.json");
-    kt_pipeline_stage_result *sr = kt__stage(r, "actor");
+    kt_pipeline__path(r, stamp_path, "stamps/actor.stamp");
+    kt_pipeline__path(r, side, "tracks");
+    kt_pipeline__path(r, bvh, "actor.bvh");
+    kt_pipeline__path(r, msp, "actor_markerset.json");
+    kt_pipeline__path(r, fig, "actor.json");
+    kt_pipeline_stage_result *sr = kt_pipeline__stage(r, "actor");
     kt_stamp st;
     kt_stamp_init(&st, "actor");
     kt_status s = kt_stamp_add_file(&st, "tracks", side);
@@ -291,7 +271,7 @@ static kt_status kt__stage_actor(kt__run *r)
                         p->window_start, p->window_end, p->window_frames, p->actor_height,
                         p->axes ? p->axes : "kinetag");
     const char *outs[] = {bvh, msp, fig};
-    if (s != KT_OK || kt__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
+    if (s != KT_OK || kt_pipeline__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
         kt_stamp_free(&st);
         return s;
     }
@@ -349,7 +329,7 @@ static kt_status kt__stage_actor(kt__run *r)
     if (s == KT_OK)
         s = kt__actor_figures(fig, &a);
     if (s == KT_OK)
-        s = kt__done(r, sr, &st, stamp_path);
+        s = kt_pipeline__done(r, sr, &st, stamp_path);
     if (have)
         kt_actor_result_release(&a);
     free(frames);
@@ -363,12 +343,12 @@ static kt_status kt__stage_actor(kt__run *r)
 
 /* Retargets actor.bvh onto character k (retarget/retarget_files.h: transfer, foot contacts
  * held, per-clip figures) and writes <name>.glb, bvh/<name>/<take>.bvh, retarget_<name>.json. */
-static kt_status kt__retarget_one(kt__run *r, size_t k, const char *glb, const char *fig)
+static kt_status kt__retarget_one(kt_pipeline__run *r, size_t k, const char *glb, const char *fig)
 {
     char bvh[KT_PATH_MAX], bdir[KT_PATH_MAX], rel[KT_PATH_MAX];
-    kt__path(r, bvh, "actor.bvh");
+    kt_pipeline__path(r, bvh, "actor.bvh");
     snprintf(rel, sizeof rel, "bvh/%s", r->names[k]);
-    kt_status s = kt_pipeline_mkdirs(kt__path(r, bdir, rel));
+    kt_status s = kt_pipeline_mkdirs(kt_pipeline__path(r, bdir, rel));
     kt_retarget_source src = {bvh, NULL, r->p->name};
     kt_retarget_files_options o;
     memset(&o, 0, sizeof o);
@@ -401,7 +381,7 @@ static kt_status kt__retarget_one(kt__run *r, size_t k, const char *glb, const c
     return root ? kt_pipeline__write_json(fig, root) : kt_fail(KT_ERR_OUT_OF_MEMORY, "%s: out of memory", fig);
 }
 
-static kt_status kt__characters(kt__run *r)
+static kt_status kt__characters(kt_pipeline__run *r)
 {
     for (size_t k = 0; k < r->p->character_count; ++k) {
         const char *c = r->p->characters[k];
@@ -409,11 +389,11 @@ static kt_status kt__characters(kt__run *r)
             snprintf(r->names[k], KT_PROJECT_NAME_MAX, "%s", c + 8);
             char rel[KT_PATH_MAX];
             snprintf(rel, sizeof rel, "characters/%s.glb", c + 8);
-            kt__path(r, r->sources[k], rel);
+            kt_pipeline__path(r, r->sources[k], rel);
             struct stat sb;
             if (stat(r->sources[k], &sb) != 0) {
                 char d[KT_PATH_MAX];
-                kt_status s = kt_pipeline_mkdirs(kt__path(r, d, "characters"));
+                kt_status s = kt_pipeline_mkdirs(kt_pipeline__path(r, d, "characters"));
                 kt_character *ch = NULL;
                 if (s == KT_OK)
                     s = kt_character_create(strcmp(c + 8, "tall") == 0 ? KT_CHARACTER_TALL : KT_CHARACTER_STOCKY,
@@ -444,22 +424,22 @@ static kt_status kt__characters(kt__run *r)
     return KT_OK;
 }
 
-static kt_status kt__stage_retarget(kt__run *r, size_t k)
+static kt_status kt__stage_retarget(kt_pipeline__run *r, size_t k)
 {
     char stamp_path[KT_PATH_MAX], bvh[KT_PATH_MAX], glb[KT_PATH_MAX], out_bvh[KT_PATH_MAX], fig[KT_PATH_MAX],
         rel[KT_PATH_MAX];
     char label[48];
     snprintf(label, sizeof label, "retarget:%s", r->names[k]);
     snprintf(rel, sizeof rel, "stamps/retarget_%s.stamp", r->names[k]);
-    kt__path(r, stamp_path, rel);
-    kt__path(r, bvh, "actor.bvh");
+    kt_pipeline__path(r, stamp_path, rel);
+    kt_pipeline__path(r, bvh, "actor.bvh");
     snprintf(rel, sizeof rel, "%s.glb", r->names[k]);
-    kt__path(r, glb, rel);
+    kt_pipeline__path(r, glb, rel);
     snprintf(rel, sizeof rel, "bvh/%s/%s.bvh", r->names[k], r->p->name);
-    kt__path(r, out_bvh, rel);
+    kt_pipeline__path(r, out_bvh, rel);
     snprintf(rel, sizeof rel, "retarget_%s.json", r->names[k]);
-    kt__path(r, fig, rel);
-    kt_pipeline_stage_result *sr = kt__stage(r, label);
+    kt_pipeline__path(r, fig, rel);
+    kt_pipeline_stage_result *sr = kt_pipeline__stage(r, label);
     kt_stamp st;
     kt_stamp_init(&st, label);
     kt_status s = kt_stamp_add_file(&st, "actor", bvh);
@@ -468,272 +448,11 @@ static kt_status kt__stage_retarget(kt__run *r, size_t k)
     kt_stamp_add_option(&st, "contacts", "%d", r->p->contacts);
     kt_stamp_add_option(&st, "clip", "%s", r->p->name);
     const char *outs[] = {glb, out_bvh, fig};
-    if (s == KT_OK && !kt__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
+    if (s == KT_OK && !kt_pipeline__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
         s = kt__retarget_one(r, k, glb, fig);
         if (s == KT_OK)
-            s = kt__done(r, sr, &st, stamp_path);
+            s = kt_pipeline__done(r, sr, &st, stamp_path);
     }
-    kt_stamp_free(&st);
-    return s;
-}
-
-/* ---- figures, summary and report -------------------------------------------------- */
-
-static kt_status kt__figures(kt__run *r, kt_pipeline_figures *fg)
-{
-    char path[KT_PATH_MAX], rel[KT_PATH_MAX];
-    memset(fg, 0, sizeof *fg);
-    json_t *t = NULL, *a = NULL;
-    kt_status s = kt_pipeline__read_json(kt__path(r, path, "track.json"), &t);
-    if (s == KT_OK)
-        s = kt_pipeline__read_json(kt__path(r, path, "actor.json"), &a);
-    if (s == KT_OK) {
-        fg->frames = (size_t)json_integer_value(json_object_get(a, "frames"));
-        fg->frame_rate = kt__num(a, "frame_rate");
-        fg->tracked_fraction = kt__num(t, "tracked_fraction");
-        fg->marker_rms_mm = kt__num(a, "marker_rms_mm");
-        fg->calibration_rms_mm = kt__num(json_object_get(a, "calibration"), "rms_after_mm");
-    }
-    json_decref(t);
-    json_decref(a);
-    fg->character_count = r->p->character_count;
-    for (size_t k = 0; s == KT_OK && k < r->p->character_count; ++k) {
-        snprintf(fg->character_names[k], KT_PROJECT_NAME_MAX, "%s", r->names[k]);
-        snprintf(rel, sizeof rel, "retarget_%s.json", r->names[k]);
-        json_t *rt = NULL;
-        if ((s = kt_pipeline__read_json(kt__path(r, path, rel), &rt)) != KT_OK)
-            break;
-        fg->sliding_before_mm[k] = kt__num(json_object_get(rt, "before"), "sliding_max_mm");
-        fg->sliding_after_mm[k] = kt__num(json_object_get(rt, "after"), "sliding_max_mm");
-        fg->contacts[k] = (size_t)json_integer_value(json_object_get(rt, "contacts"));
-        json_decref(rt);
-    }
-    return s;
-}
-
-static kt_status kt__summary(kt__run *r, const kt_pipeline_figures *fg)
-{
-    char path[KT_PATH_MAX];
-    json_t *root = json_object(), *chars = json_array(), *stages = json_array();
-    if (!root || !chars || !stages) {
-        json_decref(root);
-        json_decref(chars);
-        json_decref(stages);
-        return kt_fail(KT_ERR_OUT_OF_MEMORY, "summary: out of memory");
-    }
-    json_object_set_new(root, "take", json_string(r->p->name));
-    json_object_set_new(root, "frames", json_integer((json_int_t)fg->frames));
-    json_object_set_new(root, "frame_rate", kt__real(fg->frame_rate));
-    json_object_set_new(root, "tracked_fraction", kt__real(fg->tracked_fraction));
-    json_object_set_new(root, "marker_rms_mm", kt__real(fg->marker_rms_mm));
-    json_object_set_new(root, "calibration_rms_mm", kt__real(fg->calibration_rms_mm));
-    for (size_t k = 0; k < fg->character_count; ++k)
-        json_array_append_new(chars, json_pack("{s:s, s:s, s:i, s:o, s:o}", "name", fg->character_names[k], "glb",
-                                               "", "contacts", (json_int_t)fg->contacts[k], "sliding_before_mm",
-                                               kt__real(fg->sliding_before_mm[k]), "sliding_after_mm",
-                                               kt__real(fg->sliding_after_mm[k])));
-    for (size_t k = 0; k < fg->character_count; ++k) {
-        char g[KT_PATH_MAX];
-        snprintf(g, sizeof g, "%s.glb", fg->character_names[k]);
-        json_object_set_new(json_array_get(chars, k), "glb", json_string(g));
-    }
-    json_object_set_new(root, "characters", chars);
-    for (size_t i = 0; i < r->res->stage_count; ++i)
-        json_array_append_new(stages, json_pack("{s:s, s:s}", "stage", r->res->stages[i].name, "state",
-                                                r->res->stages[i].state == KT_STAGE_RAN ? "ran" : "skipped"));
-    json_object_set_new(root, "stages", stages);
-    return kt_pipeline__write_json(kt__path(r, path, "summary.json"), root);
-}
-
-/* Per-frame array of numbers (null -> NaN) from key of o; NULL when absent. */
-static double *kt__array(const json_t *o, const char *key, size_t n)
-{
-    const json_t *a = json_object_get(o, key);
-    if (!json_is_array(a) || json_array_size(a) < n || n == 0)
-        return NULL;
-    double *v = malloc(n * sizeof *v);
-    for (size_t i = 0; v && i < n; ++i) {
-        const json_t *e = json_array_get(a, i);
-        v[i] = json_is_number(e) ? json_number_value(e) : NAN;
-    }
-    return v;
-}
-
-static kt_status kt__stage_report(kt__run *r, const kt_pipeline_figures *fg)
-{
-    char stamp_path[KT_PATH_MAX], html[KT_PATH_MAX], path[KT_PATH_MAX], rel[KT_PATH_MAX];
-    kt__path(r, stamp_path, "stamps/report.stamp");
-    kt__path(r, html, "report.html");
-    kt_pipeline_stage_result *sr = kt__stage(r, "report");
-    kt_stamp st;
-    kt_stamp_init(&st, "report");
-    kt_status s = kt_stamp_add_file(&st, "track", kt__path(r, path, "track.json"));
-    if (s == KT_OK)
-        s = kt_stamp_add_file(&st, "actor", kt__path(r, path, "actor.json"));
-    if (s == KT_OK)
-        s = kt_stamp_add_file(&st, "actor_bvh", kt__path(r, path, "actor.bvh"));
-    for (size_t k = 0; s == KT_OK && k < r->p->character_count; ++k) {
-        snprintf(rel, sizeof rel, "%s.glb", r->names[k]);
-        s = kt_stamp_add_file(&st, "glb", kt__path(r, path, rel));
-        snprintf(rel, sizeof rel, "retarget_%s.json", r->names[k]);
-        if (s == KT_OK)
-            s = kt_stamp_add_file(&st, "retarget", kt__path(r, path, rel));
-    }
-    kt_stamp_add_option(&st, "assets", "%s", kt_report_assets_dir());
-    kt_stamp_add_option(&st, "overlay", "%d synth %d", r->p->overlay, r->p->has_synth);
-    const char *outs[] = {html};
-    if (s != KT_OK || kt__up_to_date(r, sr, &st, stamp_path, outs, 1)) {
-        kt_stamp_free(&st);
-        return s;
-    }
-    json_t *tj = NULL, *aj = NULL;
-    kt_motion *actor = NULL;
-    kt_motion *targets[KT_PROJECT_MAX_CHARACTERS] = {0};
-    kt_report_motion tm[KT_PROJECT_MAX_CHARACTERS];
-    double *rms = NULL, *mx = NULL;
-    uint8_t *vis = NULL;
-    int *ids = NULL;
-    char lines[24][160];
-    kt_report_line summary[24];
-    kt_pipeline__feet feet;
-    memset(&feet, 0, sizeof feet);
-    char thumb_paths[8][KT_PATH_MAX], thumb_caps[8][64];
-    kt_report_thumbnail thumbs[8];
-    size_t nthumb = 0;
-    size_t nl = 0, nt = 0, tags = 0;
-    s = kt_pipeline__read_json(kt__path(r, path, "track.json"), &tj);
-    if (s == KT_OK)
-        s = kt_pipeline__read_json(kt__path(r, path, "actor.json"), &aj);
-    if (s == KT_OK)
-        s = kt_bvh_read(kt__path(r, path, "actor.bvh"), NULL, &actor);
-    if (s == KT_OK) {
-        size_t F = actor->frame_count;
-        rms = kt__array(aj, "residual_rms_mm", F);
-        mx = kt__array(aj, "residual_max_mm", F);
-        const json_t *va = json_object_get(tj, "visibility"), *ta = json_object_get(tj, "tags");
-        tags = json_array_size(va);
-        if (tags && tags == json_array_size(ta) && (vis = calloc(tags * F, 1)) && (ids = calloc(tags, sizeof *ids))) {
-            for (size_t t = 0; t < tags; ++t) {
-                const json_t *row = json_array_get(va, t);
-                ids[t] = (int)json_integer_value(json_object_get(json_array_get(ta, t), "id"));
-                for (size_t k = 0; k < F && k < json_array_size(row); ++k)
-                    vis[t * F + k] = (uint8_t)json_integer_value(json_array_get(row, k));
-            }
-        } else {
-            tags = 0;
-        }
-        for (size_t k = 0; k < r->p->character_count; ++k) {
-            snprintf(rel, sizeof rel, "bvh/%s/%s.bvh", r->names[k], r->p->name);
-            if (kt_bvh_read(kt__path(r, path, rel), NULL, &targets[k]) == KT_OK) {
-                tm[nt].name = r->names[k];
-                tm[nt].motion = targets[k];
-                tm[nt].map = NULL;
-                ++nt;
-            }
-        }
-#define KT__LINE(K, ...)                                                 \
-    do {                                                                   \
-        snprintf(lines[nl], sizeof lines[nl], __VA_ARGS__);                \
-        summary[nl].key = K;                                               \
-        summary[nl].value = lines[nl];                                     \
-        ++nl;                                                              \
-    } while (0)
-        KT__LINE("take", "%s", r->p->name);
-        KT__LINE("frames", "%zu at %g Hz", fg->frames, fg->frame_rate);
-        KT__LINE("cameras", "%zu", r->camera_count);
-        KT__LINE("tag-frames tracked", "%.1f %%", 100.0 * fg->tracked_fraction);
-        KT__LINE("actor marker RMS", "%.1f mm", fg->marker_rms_mm);
-        if (isfinite(fg->calibration_rms_mm))
-            KT__LINE("calibration RMS", "%.1f mm", fg->calibration_rms_mm);
-        for (size_t k = 0; k < fg->character_count && nl < 20; ++k)
-            KT__LINE(fg->character_names[k], "foot sliding %.1f -> %.1f mm, %zu contacts", fg->sliding_before_mm[k],
-                     fg->sliding_after_mm[k], fg->contacts[k]);
-        kt_pipeline_accuracy acc;
-        if (r->p->has_synth && kt_pipeline_accuracy_measure(r->dir, &acc) == KT_OK) {
-            KT__LINE("vs truth: tag position error", "%.1f mm mean, %.1f mm p95", acc.tag_error_mm,
-                     acc.tag_error_p95_mm);
-            KT__LINE("vs truth: joint angles RMS", "%.2f deg tagged bones (%.2f deg without twist; %.2f deg all "
-                     "joints; worst %s %.1f deg)", acc.joint_rms_deg, acc.joint_swing_rms_deg, acc.joint_all_rms_deg,
-                     acc.worst_joint, acc.worst_joint_rms_deg);
-            KT__LINE("vs truth: hands and feet", "%.2f cm mean, %.2f cm max", acc.effector_mean_cm,
-                     acc.effector_max_cm);
-        }
-        /* Foot traces of the first character; a failure leaves the section out. */
-        char abvh[KT_PATH_MAX], tbvh[KT_PATH_MAX];
-        snprintf(rel, sizeof rel, "bvh/%s/%s.bvh", r->names[0], r->p->name);
-        if (kt_pipeline__report_feet(kt__path(r, abvh, "actor.bvh"), r->sources[0], kt__path(r, tbvh, rel),
-                                     &feet) != KT_OK)
-            KT_LOG_WARN("report: no foot traces: %s", kt_status_detail());
-        /* Thumbnails: two frames of each of the first four overlay videos. */
-        for (size_t c = 0; r->p->overlay && c < r->camera_count && c < 4; ++c) {
-            char vid[KT_PATH_MAX], prefix[KT_PATH_MAX], d[KT_PATH_MAX];
-            snprintf(rel, sizeof rel, "overlay/cam%zu_overlay.avi", c);
-            kt__path(r, vid, rel);
-            snprintf(rel, sizeof rel, "thumbnails/cam%zu_", c);
-            kt__path(r, prefix, rel);
-            size_t got = 0;
-            if (kt_pipeline_mkdirs(kt__path(r, d, "thumbnails")) != KT_OK ||
-                kt_pipeline__grab_thumbnails(vid, prefix, 2, &got) != KT_OK)
-                KT_LOG_WARN("report: no thumbnails of camera %zu: %s", c, kt_status_detail());
-            for (size_t i = 0; i < got && nthumb < 8; ++i, ++nthumb) {
-                if (snprintf(thumb_paths[nthumb], KT_PATH_MAX, "%s%zu.png", prefix, i) >= KT_PATH_MAX) {
-                    KT_LOG_WARN("report: thumbnail path of camera %zu is too long", c);
-                    break;
-                }
-                snprintf(thumb_caps[nthumb], sizeof thumb_caps[nthumb], "camera %zu, overlay frame %zu of 2", c, i + 1);
-                thumbs[nthumb].path = thumb_paths[nthumb];
-                thumbs[nthumb].caption = thumb_caps[nthumb];
-            }
-        }
-#undef KT__LINE
-        char glb[KT_PATH_MAX];
-        snprintf(rel, sizeof rel, "%s.glb", r->names[0]);
-        kt__path(r, glb, rel);
-        kt_report rp;
-        memset(&rp, 0, sizeof rp);
-        rp.title = "kinetag run";
-        rp.subtitle = r->p->name;
-        rp.frame_rate = actor->frame_rate;
-        rp.frame_count = F;
-        rp.residual_rms_mm = rms;
-        rp.residual_max_mm = mx;
-        rp.visibility = tags ? vis : NULL;
-        rp.tag_count = tags;
-        rp.tag_ids = tags ? ids : NULL;
-        rp.camera_count = r->camera_count;
-        rp.source.name = "actor";
-        rp.source.motion = actor;
-        rp.targets = tm;
-        rp.target_count = nt;
-        rp.summary = summary;
-        rp.summary_count = nl;
-        rp.feet = feet.count ? feet.feet : NULL;
-        rp.foot_count = feet.count;
-        rp.thumbnails = nthumb ? thumbs : NULL;
-        rp.thumbnail_count = nthumb;
-        rp.glb_path = glb;
-        rp.clip_name = r->p->name;
-        s = kt_report_write(&rp, html);
-        if (s == KT_ERR_NOT_FOUND) {
-            /* three.js is not installed (scripts/setup.sh): the page without the 3D viewer. */
-            KT_LOG_WARN("report: %s; writing the report without the 3D viewer", kt_status_detail());
-            rp.glb_path = NULL;
-            rp.source.motion = NULL;
-            s = kt_report_write(&rp, html);
-        }
-    }
-    if (s == KT_OK)
-        s = kt__done(r, sr, &st, stamp_path);
-    kt_pipeline__feet_release(&feet);
-    for (size_t k = 0; k < KT_PROJECT_MAX_CHARACTERS; ++k)
-        kt_motion_destroy(targets[k]);
-    kt_motion_destroy(actor);
-    free(rms);
-    free(mx);
-    free(vis);
-    free(ids);
-    json_decref(tj);
-    json_decref(aj);
     kt_stamp_free(&st);
     return s;
 }
@@ -748,7 +467,7 @@ kt_status kt_pipeline_run(const kt_project *p, const char *out_dir, const kt_pip
     kt_pipeline_result local;
     kt_pipeline_result *res = result ? result : &local;
     memset(res, 0, sizeof *res);
-    kt__run *r = calloc(1, sizeof *r);
+    kt_pipeline__run *r = calloc(1, sizeof *r);
     if (!r)
         return kt_fail(KT_ERR_OUT_OF_MEMORY, "run: out of memory");
     r->p = p;
@@ -759,7 +478,7 @@ kt_status kt_pipeline_run(const kt_project *p, const char *out_dir, const kt_pip
     char buf[KT_PATH_MAX];
     kt_status s = kt_pipeline_mkdirs(out_dir);
     if (s == KT_OK)
-        s = kt_pipeline_mkdirs(kt__path(r, buf, "stamps"));
+        s = kt_pipeline_mkdirs(kt_pipeline__path(r, buf, "stamps"));
     const char *failed = "characters";
     if (s == KT_OK)
         s = kt__characters(r);
@@ -784,11 +503,11 @@ kt_status kt_pipeline_run(const kt_project *p, const char *out_dir, const kt_pip
     kt_pipeline_figures fg;
     memset(&fg, 0, sizeof fg);
     if (s == KT_OK && (failed = "summary", 1))
-        s = kt__figures(r, &fg);
+        s = kt_pipeline__read_figures(r, &fg);
     if (s == KT_OK && p->report && !(o && o->no_report) && (failed = "report", 1))
-        s = kt__stage_report(r, &fg);
+        s = kt_pipeline__stage_report(r, &fg);
     if (s == KT_OK)
-        s = kt__summary(r, &fg);
+        s = kt_pipeline__summary(r, &fg);
     if (s != KT_OK) {
         char detail[1024];
         snprintf(detail, sizeof detail, "%s", kt_status_detail());
