@@ -13,6 +13,7 @@
 #include "cli/pipeline.h"
 #include "cli/pipeline_internal.h"
 #include "core/atomic_file.h"
+#include "core/clock.h"
 #include "core/log.h"
 #include "datasets/bvh.h"
 #include "datasets/character.h"
@@ -53,13 +54,6 @@ kt_status kt_pipeline__read_json(const char *path, json_t **out)
     return KT_OK;
 }
 
-static double kt__now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
 json_t *kt_pipeline__real(double v) { return isfinite(v) ? json_real(v) : json_null(); }
 
 /* ---- the stage helpers (cli/pipeline_internal.h) ------------------------------------ */
@@ -75,7 +69,7 @@ kt_pipeline_stage_result *kt_pipeline__stage(kt_pipeline__run *r, const char *na
     kt_pipeline_stage_result *sr = &r->res->stages[r->res->stage_count++];
     memset(sr, 0, sizeof *sr);
     snprintf(sr->name, sizeof sr->name, "%s", name);
-    r->t0 = kt__now();
+    r->t0 = kt_clock_seconds();
     return sr;
 }
 
@@ -95,7 +89,7 @@ kt_status kt_pipeline__done(kt_pipeline__run *r, kt_pipeline_stage_result *sr, c
 {
     kt_status s = kt_stamp_commit(st, stamp_path);
     sr->state = KT_STAGE_RAN;
-    sr->seconds = kt__now() - r->t0;
+    sr->seconds = kt_clock_seconds() - r->t0;
     r->res->ran++;
     KT_LOG_INFO("%s: done in %.1f s", sr->name, sr->seconds);
     return s;
@@ -474,7 +468,7 @@ kt_status kt_pipeline_run(const kt_project *p, const char *out_dir, const kt_pip
     r->dir = out_dir;
     r->force = o && o->force;
     r->res = res;
-    double t0 = kt__now();
+    double t0 = kt_clock_seconds();
     char buf[KT_PATH_MAX];
     kt_status s = kt_pipeline_mkdirs(out_dir);
     if (s == KT_OK)
@@ -514,7 +508,7 @@ kt_status kt_pipeline_run(const kt_project *p, const char *out_dir, const kt_pip
         kt_fail(s, "%s: %s", failed, detail);
     }
     res->figures = fg;
-    res->seconds = kt__now() - t0;
+    res->seconds = kt_clock_seconds() - t0;
     free(r);
     return s;
 }
