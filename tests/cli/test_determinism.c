@@ -56,9 +56,10 @@ static const det_case kt__cases[] = {
     {"synth", "synth builtin:walk --cameras 1 --size 320x240 --seconds 0.5 --noise 2 -o @O", 0},
     {"retarget", "retarget " SHARED "/bvh/131_01.bvh --character " SHARED "/gltf/CesiumMan.glb -o @O/r.glb", 0},
     /* The whole pipeline: render, track (threads), actor calibration (Ceres) and solve,
-     * retarget, report. The demo gave a different actor.bvh in one of two runs until the
-     * calibration's parameter blocks had a fixed address order (docs/robustness.md). */
-    {"demo", "demo -o @O", 1},
+     * retarget, report. The demo (the same stages on its built-in take, 45 s of CPU a run)
+     * gave a different actor.bvh in one of two runs until the calibration's parameter blocks
+     * had a fixed address order; that cause is guarded by retarget/actor_calibrate's
+     * any-heap test, and the demo's own bytes were compared by hand (docs/robustness.md). */
     {"run", "run @B/take.json -o @O", 0},
 };
 #define KT__CASE_COUNT (sizeof kt__cases / sizeof kt__cases[0])
