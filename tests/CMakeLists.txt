@@ -63,7 +63,8 @@ if(KT_VALGRIND_EXECUTABLE AND NOT KT_SANITIZE AND NOT KT_FUZZ)
   add_library(kt_valgrind_hwy_timer_stub MODULE valgrind/hwy_timer_stub.c)
   kt_project_target(kt_valgrind_hwy_timer_stub)
   add_test(NAME valgrind/run
-           COMMAND ${KT_VALGRIND_EXECUTABLE} ${KT_VALGRIND_ARGS} $<TARGET_FILE:kinetag> run
+           COMMAND ${KT_VALGRIND_EXECUTABLE} ${KT_VALGRIND_ARGS}
+                   --suppressions=${CMAKE_CURRENT_SOURCE_DIR}/valgrind/tbb_worker.supp $<TARGET_FILE:kinetag> run
                    ${CMAKE_CURRENT_SOURCE_DIR}/valgrind/take.json -o ${CMAKE_CURRENT_BINARY_DIR}/tmp/valgrind-run
                    --force -q)
   set_tests_properties(valgrind/run PROPERTIES LABELS "valgrind" TIMEOUT 1800
