@@ -68,7 +68,7 @@ KT_TEST(demo_runs_the_pipeline_and_reuses_it)
     KT_ASSERT(strstr(buf, "tag position error mean") && strstr(buf, "joint angles RMS"));
     KT_ASSERT(strstr(buf, "tall") && strstr(buf, "stocky") && strstr(buf, "foot sliding"));
     KT_ASSERT(strstr(buf, "6 ran, 0 up to date"));
-    /* The figures (docs/pipeline.md, "The demo's figures"): measured 90.2 % tracked, tag
+    /* The figures (docs/pipeline.md, "The demo's figures"): measured 90.0 % tracked, tag
      * error 2.5 mm, joint angles 5.83 deg, hands/feet 1.35 cm, 8 contacts on each character;
      * the bounds leave ~25 %. Aim: 100 %, a few mm, a few degrees, 1-2 cm. */
     double tracked = 1e9, tag_mm = 1e9, joint_deg = 1e9, eff_cm = 1e9;
