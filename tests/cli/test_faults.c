@@ -17,6 +17,7 @@
  * command instead of 10 and leaves out solve (its calibration takes minutes under ASan). */
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -250,8 +251,16 @@ KT_TEST(sigkill_leaves_complete_outputs_or_none)
         int sig = 0;
         double t0 = kt__now();
         int rc = kt__wait(kt__spawn(kt__argv(c->args, ref, store, sizeof store), log, 0), &sig);
-        const double full = kt__now() - t0;
+        double full = kt__now() - t0;
         KT_ASSERT_MSG(rc == 0, "%s: the uninterrupted run exited %d (signal %d), see %s", c->name, rc, sig, log);
+        /* A second, warm run times the kills: the first one can take twice as long (cold file
+         * cache, first loads of OpenCV's libraries), and kill points spread over it then fall
+         * after the end of most runs (seen: synth 1.12 s cold, 4 of 10 kills in time). */
+        t0 = kt__now();
+        rc = kt__wait(kt__spawn(kt__argv(c->args, out, store, sizeof store), NULL, 0), &sig);
+        full = fmin(full, kt__now() - t0);
+        KT_ASSERT_MSG(rc == 0, "%s: the second uninterrupted run exited %d (signal %d)", c->name, rc, sig);
+        kt_files_clear(out);
         size_t killed = 0, complete = 0, temps = 0, video_temps = 0;
         for (int k = 0; k < trials; ++k) {
             /* Spread over the run: trial k in [k, k+1) / trials of its length. */
