@@ -262,7 +262,12 @@ KT_TEST(sigkill_leaves_complete_outputs_or_none)
         KT_ASSERT_MSG(rc == 0, "%s: the second uninterrupted run exited %d (signal %d)", c->name, rc, sig);
         kt_files_clear(out);
         size_t killed = 0, complete = 0, temps = 0, video_temps = 0;
-        for (int k = 0; k < trials; ++k) {
+        /* Run times vary several-fold on a shared machine (seen: synth timed at 1.02 s, then
+         * finishing before 0.4 s in 6 of 10 trials), so a kill that comes after the end does
+         * not count as a trial: the run length is taken as 0.7 of the estimate and the trial
+         * is tried again, up to 4 x trials runs. */
+        int tries = 0;
+        for (int k = 0; k < trials && tries < 4 * trials; ++tries) {
             /* Spread over the run: trial k in [k, k+1) / trials of its length. */
             const double delay = full * ((double)k + kt__uniform()) / (double)trials;
             pid_t pid = kt__spawn(kt__argv(c->args, out, store, sizeof store), NULL, 0);
@@ -271,7 +276,10 @@ KT_TEST(sigkill_leaves_complete_outputs_or_none)
             nanosleep(&ts, NULL);
             kill(pid, SIGKILL);
             kt__wait(pid, &sig);
-            killed += sig == SIGKILL;
+            if (sig == SIGKILL)
+                ++killed, ++k;
+            else
+                full *= 0.7;
             size_t comp = 0, tmp = 0;
             KT_ASSERT_MSG(kt__check_folder(out, ref, c, &comp, &tmp, &video_temps, why, sizeof why),
                           "%s, kill at %.3f s: %s", c->name, delay, why);
@@ -289,7 +297,7 @@ KT_TEST(sigkill_leaves_complete_outputs_or_none)
             ++n_out;
         printf("%-9s run %.2f s; %d kills (%zu before it ended): %zu complete outputs and %zu temporaries (%zu video) "
                "seen after them; next run: exit 0, %zu of %zu outputs, %zu temporaries left\n",
-               c->name, full, trials, killed, complete, temps, video_temps, comp, n_out, tmp);
+               c->name, full, tries, killed, complete, temps, video_temps, comp, n_out, tmp);
         KT_ASSERT(comp == n_out && tmp == 0);
         KT_ASSERT(killed >= (size_t)trials / 2); /* the points fall inside the run, not after it */
     }
