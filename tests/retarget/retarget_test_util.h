@@ -38,9 +38,11 @@ static inline kt_bonemap rt_map_cmu(const kt_skeleton *skel)
     return m;
 }
 
-/* A copy of skel with the upper arms' rest rotated down by `angle` radians (an A-pose
- * when skel is a T-pose humanoid); NULL on failure. */
-static inline kt_skeleton *rt_apose_copy(const kt_skeleton *skel, double angle)
+/* A copy of skel with the rest rotations of joints a and b turned by qa and qb (applied
+ * before the rest rotation); drop_limits clears those two joints' limits, which were set
+ * about the old rest. NULL on failure. */
+static inline kt_skeleton *rt_rest_turned_copy(const kt_skeleton *skel, const char *a, kt_quat qa, const char *b,
+                                               kt_quat qb, int drop_limits)
 {
     kt_joint_desc *d = calloc(skel->joint_count, sizeof *d);
     if (!d)
@@ -55,16 +57,26 @@ static inline kt_skeleton *rt_apose_copy(const kt_skeleton *skel, double angle)
         d[j].has_limits = jt->has_limits;
         memcpy(d[j].lower, jt->lower, sizeof d[j].lower);
         memcpy(d[j].upper, jt->upper, sizeof d[j].upper);
-        if (strcmp(jt->name, "leftUpperArm") == 0)
-            d[j].rest.q = kt_quat_mul(kt_quat_from_axis_angle(kt_vec3_make(0, 0, 1), -angle), jt->rest.q);
-        if (strcmp(jt->name, "rightUpperArm") == 0)
-            d[j].rest.q = kt_quat_mul(kt_quat_from_axis_angle(kt_vec3_make(0, 0, 1), angle), jt->rest.q);
+        const int is_a = strcmp(jt->name, a) == 0, is_b = strcmp(jt->name, b) == 0;
+        if (is_a || is_b) {
+            d[j].rest.q = kt_quat_mul(is_a ? qa : qb, jt->rest.q);
+            if (drop_limits)
+                d[j].has_limits = 0;
+        }
     }
     kt_skeleton_desc desc = {d, skel->joint_count};
     kt_skeleton *out = NULL;
     kt_status s = kt_skeleton_create(&desc, &out);
     free(d);
     return s == KT_OK ? out : NULL;
+}
+
+/* A copy of skel with the upper arms' rest rotated down by `angle` radians (an A-pose
+ * when skel is a T-pose humanoid); NULL on failure. */
+static inline kt_skeleton *rt_apose_copy(const kt_skeleton *skel, double angle)
+{
+    return rt_rest_turned_copy(skel, "leftUpperArm", kt_quat_from_axis_angle(kt_vec3_make(0, 0, 1), -angle),
+                               "rightUpperArm", kt_quat_from_axis_angle(kt_vec3_make(0, 0, 1), angle), 0);
 }
 
 /* World position of a joint in one frame of a clip (scratch world [joint_count]). */

@@ -163,29 +163,9 @@ KT_TEST(cmu_onto_tall)
  * left-right axis, as the COLLADA-converted Khronos rigs stand in their node pose. */
 static kt_skeleton *pointed_feet_copy(const kt_skeleton *skel, double angle)
 {
-    kt_joint_desc *d = calloc(skel->joint_count, sizeof *d);
-    if (!d)
-        return NULL;
-    for (size_t j = 0; j < skel->joint_count; ++j) {
-        const kt_joint *jt = &skel->joints[j];
-        d[j].name = jt->name;
-        d[j].parent = jt->parent >= 0 ? skel->joints[jt->parent].name : NULL;
-        d[j].type = jt->type;
-        d[j].rest = jt->rest;
-        d[j].axis = jt->axis;
-        d[j].has_limits = jt->has_limits;
-        memcpy(d[j].lower, jt->lower, sizeof d[j].lower);
-        memcpy(d[j].upper, jt->upper, sizeof d[j].upper);
-        if (strcmp(jt->name, "leftFoot") == 0 || strcmp(jt->name, "rightFoot") == 0) {
-            d[j].rest.q = kt_quat_mul(kt_quat_from_axis_angle(kt_vec3_make(1, 0, 0), angle), jt->rest.q);
-            d[j].has_limits = 0; /* the limits were set about the old rest (glTF rigs have none) */
-        }
-    }
-    kt_skeleton_desc desc = {d, skel->joint_count};
-    kt_skeleton *out = NULL;
-    kt_status s = kt_skeleton_create(&desc, &out);
-    free(d);
-    return s == KT_OK ? out : NULL;
+    /* the limits were set about the old rest (glTF rigs have none) */
+    const kt_quat down = kt_quat_from_axis_angle(kt_vec3_make(1, 0, 0), angle);
+    return rt_rest_turned_copy(skel, "leftFoot", down, "rightFoot", down, 1);
 }
 
 /* The walk onto its own skeleton whose rest pose has the feet pointed down 60 degrees:
