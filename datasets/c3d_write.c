@@ -1,7 +1,9 @@
 /* datasets/c3d_write.c: kt_marker_tracks as a C3D file (Intel processor type, float
  * point data), following the C3D User Guide layout the reader expects. */
 #include <ctype.h>
+#include <float.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -136,6 +138,12 @@ static void label_of(const kt_marker_tracks *t, size_t m, char out[KT_MARKER_NAM
         snprintf(out, KT_MARKER_NAME_MAX, "M%03zu", m + 1);
 }
 
+/* Whether `v` is finite and survives the cast to float (a larger value would be undefined behaviour). */
+static bool fits_float(double v)
+{
+    return isfinite(v) && fabs(v) <= FLT_MAX;
+}
+
 static kt_status check(const kt_marker_tracks *t, const kt_c3d_write_options *opt, plan *P)
 {
     const char *u = opt && opt->units ? opt->units : "mm";
@@ -151,7 +159,7 @@ static kt_status check(const kt_marker_tracks *t, const kt_c3d_write_options *op
     P->scale = (float)(-1e-5 / P->unit); /* residual steps of 0.01 mm */
     if (t->marker_count > 0x7fff)
         return kt_fail(KT_ERR_INVALID_ARG, "C3D writer: %zu markers, at most 32767 fit POINT:USED", t->marker_count);
-    if (!isfinite(t->frame_rate) || !(t->frame_rate > 0) || !isfinite(t->start_time) || t->start_time < 0)
+    if (!fits_float(t->frame_rate) || !(t->frame_rate > 0) || !isfinite(t->start_time) || t->start_time < 0)
         return kt_fail(KT_ERR_INVALID_ARG, "C3D writer: rate %g and start time %g, expected a positive rate and a "
                                            "start time >= 0", t->frame_rate, t->start_time);
     double first = floor(t->start_time * t->frame_rate + 0.5) + 1.0;
@@ -173,9 +181,15 @@ static kt_status check(const kt_marker_tracks *t, const kt_c3d_write_options *op
             P->label_len = n;
         for (size_t f = 0; f < t->frame_count; ++f) {
             const kt_marker_sample *s = kt_marker_tracks_at_const(t, f, m);
-            if ((s->flags & KT_SAMPLE_VALID) &&
-                !(isfinite(s->position.x) && isfinite(s->position.y) && isfinite(s->position.z)))
+            if (!(s->flags & KT_SAMPLE_VALID))
+                continue;
+            if (!(isfinite(s->position.x) && isfinite(s->position.y) && isfinite(s->position.z)))
                 return kt_fail(KT_ERR_INVALID_ARG, "C3D writer: frame %zu marker %zu is valid but not finite", f, m);
+            if (!fits_float(s->position.x / P->unit) || !fits_float(s->position.y / P->unit) ||
+                !fits_float(s->position.z / P->unit))
+                return kt_fail(KT_ERR_INVALID_ARG, "C3D writer: frame %zu marker %zu at (%g %g %g) m does not fit a "
+                                                   "32-bit float in %s", f, m, s->position.x, s->position.y,
+                               s->position.z, P->units);
         }
     }
     return KT_OK;

@@ -523,7 +523,21 @@ KT_TEST(writer_rejects_bad_tracks_and_keeps_the_old_file)
     s->position.y = NAN;
     KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_c3d_write(path, t, NULL));
     KT_ASSERT(strstr(kt_status_detail(), "frame 2 marker 1") != NULL);
+    /* 1e36 m is a finite double and a finite float, but 1e39 mm is beyond any float (the cast
+     * would be undefined; the fuzzer found a file read in metres that wrote back as inf). */
+    s->position.y = 1e36;
+    kt_c3d_write_options in_m = {"m"};
+    void *mem = NULL;
+    size_t mem_size = 0;
+    KT_ASSERT_OK(kt_c3d_write_memory(t, &in_m, &mem, &mem_size));
+    free(mem);
+    KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_c3d_write(path, t, NULL));
+    KT_ASSERT(strstr(kt_status_detail(), "frame 2 marker 1") != NULL);
+    KT_ASSERT(strstr(kt_status_detail(), "32-bit float in mm") != NULL);
     s->position.y = 0;
+    t->frame_rate = 1e300;
+    KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_c3d_write(path, t, NULL));
+    t->frame_rate = 60.0;
     kt_c3d_write_options o = {"furlong"};
     KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_c3d_write(path, t, &o));
     t->start_time = -1.0;
