@@ -67,6 +67,25 @@ static kt_xform kt__pose_blend(kt_xform a, kt_xform b, double u)
     return kt_xform_make(kt_vec3_lerp(a.t, b.t, u), kt_quat_slerp(a.q, b.q, u));
 }
 
+/* One sub-frame pose as the per-ray arithmetic wants it: the board's axes in the camera
+ * (columns of the rotation; ez is its normal) and the origin's offsets along them. */
+typedef struct kt__board_plane {
+    kt_vec3 ex, ey, ez;
+    double ox, oy, oz; /* ex.t, ey.t, ez.t */
+} kt__board_plane;
+
+static kt__board_plane kt__board_plane_of(kt_xform p)
+{
+    kt__board_plane b;
+    b.ex = kt_quat_rotate(p.q, kt_vec3_make(1, 0, 0));
+    b.ey = kt_quat_rotate(p.q, kt_vec3_make(0, 1, 0));
+    b.ez = kt_quat_rotate(p.q, kt_vec3_make(0, 0, 1));
+    b.ox = kt_vec3_dot(b.ex, p.t);
+    b.oy = kt_vec3_dot(b.ey, p.t);
+    b.oz = kt_vec3_dot(b.ez, p.t);
+    return b;
+}
+
 static void kt__board_draw(const kt__board_job *job, const kt_xform *poses, int blur, uint64_t frame, kt_image *img)
 {
     const kt_camera *cam = job->cam;
@@ -74,6 +93,10 @@ static void kt__board_draw(const kt__board_job *job, const kt_xform *poses, int 
     int W = cam->width, H = cam->height, S = job->opt.supersample;
     size_t mstride = (size_t)W + 1;
     double gain = job->opt.ambient + job->opt.light, sigma = job->opt.noise_sigma;
+    double su = tex->width / job->board->width, sw = tex->height / job->board->height;
+    kt__board_plane planes[KT_RENDER_MAX_BLUR];
+    for (int i = 0; i < blur; ++i)
+        planes[i] = kt__board_plane_of(poses[i]);
     kt_rng rng = kt_rng_make(kt__render_frame_seed(job->opt.seed, 0, frame));
     for (int y = 0; y < H; ++y)
         for (int x = 0; x < W; ++x) {
@@ -84,15 +107,15 @@ static void kt__board_draw(const kt__board_job *job, const kt_xform *poses, int 
                 for (int sx = 0; sx < S; ++sx) {
                     double fx = (sx + 0.5) / S, fy = (sy + 0.5) / S;
                     double w00 = (1 - fx) * (1 - fy), w10 = fx * (1 - fy), w01 = (1 - fx) * fy, w11 = fx * fy;
+                    /* The ray through the sub-pixel (z = 1) meets the board's plane at depth t. */
                     kt_vec3 d = kt_vec3_make(w00 * m00[0] + w10 * m10[0] + w01 * m01[0] + w11 * m11[0],
                                              w00 * m00[1] + w10 * m10[1] + w01 * m01[1] + w11 * m11[1], 1.0);
-                    const kt_xform *p = &poses[(sx + sy * S + x + 3 * y) % blur];
-                    kt_vec3 n = kt_quat_rotate(p->q, kt_vec3_make(0, 0, 1));
-                    double nd = kt_vec3_dot(n, d), v = bg;
+                    const kt__board_plane *b = &planes[(sx + sy * S + x + 3 * y) % blur];
+                    double nd = kt_vec3_dot(b->ez, d), v = bg;
                     if (nd > 1e-12) {
-                        double t = kt_vec3_dot(n, p->t) / nd;
-                        kt_vec3 q = kt_quat_rotate(kt_quat_conj(p->q), kt_vec3_sub(kt_vec3_scale(d, t), p->t));
-                        double u = q.x / job->board->width * tex->width, w = q.y / job->board->height * tex->height;
+                        double t = b->oz / nd;
+                        double u = (t * kt_vec3_dot(b->ex, d) - b->ox) * su;
+                        double w = (t * kt_vec3_dot(b->ey, d) - b->oy) * sw;
                         if (t > 0.0 && u >= 0.0 && w >= 0.0 && u < tex->width && w < tex->height)
                             v = gain * tex->buf[(size_t)w * tex->stride + (size_t)u];
                     }

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # scripts/run-tests.sh: installs what is missing, builds, runs the whole test suite: every test
 # in an optimised build, the valgrind label on it, then every test again (benchmarks off)
-# under AddressSanitizer + UBSan, then every libFuzzer harness for a bounded time
-# (KT_FUZZ_SECONDS each, default 10) in a clang build. Prints each stage's wall time.
+# under AddressSanitizer + UBSan, then every libFuzzer harness for a bounded time (KT_FUZZ_SECONDS
+# each, default 10; seed KT_FUZZ_SEED, default 1) in a clang build. Prints each stage's wall time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
@@ -29,6 +29,7 @@ KT_TEST_QUICK=1 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print
 done_stage "sanitizer"
 
 stage "fuzzing build (clang, libFuzzer + ASan + UBSan): every harness ${KT_FUZZ_SECONDS:-10} s"
-CC=clang CXX=clang++ scripts/build.sh build-fuzz -DKT_FUZZ=ON -DKT_FUZZ_SECONDS="${KT_FUZZ_SECONDS:-10}"
+CC=clang CXX=clang++ scripts/build.sh build-fuzz -DKT_FUZZ=ON -DKT_FUZZ_SECONDS="${KT_FUZZ_SECONDS:-10}" \
+  -DKT_FUZZ_SEED="${KT_FUZZ_SEED:-1}"
 ASAN_OPTIONS=detect_leaks=1 ctest --test-dir build-fuzz --output-on-failure -j "$jobs" -L fuzz
 done_stage "fuzzing"

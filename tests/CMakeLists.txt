@@ -80,6 +80,9 @@ endif()
 #   - KT_FUZZ (clang): the harness + libFuzzer runs coverage-guided for KT_FUZZ_SECONDS
 #     (ctest fuzz/<module>/<unit>, label fuzz), new inputs kept in the build folder.
 set(KT_FUZZ_SECONDS 20 CACHE STRING "Seconds each libFuzzer harness runs in the suite")
+# A fixed seed makes the suite's short runs repeat the same search (a CI verdict does not depend
+# on luck); 0 lets libFuzzer draw a new seed each run, for hunting (docs/fuzzing.md).
+set(KT_FUZZ_SEED 1 CACHE STRING "libFuzzer -seed of the suite's runs (0: a new random seed each run)")
 set(KT_FUZZ_REPLAY_MUTANTS 2000 CACHE STRING "Mutants per seed the replay tests run")
 file(GLOB KT_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*/fuzz_*.c)
 foreach(src ${KT_FUZZ_SOURCES})
@@ -135,7 +138,7 @@ foreach(src ${KT_FUZZ_SOURCES})
     endforeach()
     list(REMOVE_DUPLICATES seed_dirs)
     add_test(NAME fuzz/${module}/${unit}
-             COMMAND ${name} -max_total_time=${KT_FUZZ_SECONDS} -max_len=${max_len} -timeout=10
+             COMMAND ${name} -seed=${KT_FUZZ_SEED} -max_total_time=${KT_FUZZ_SECONDS} -max_len=${max_len} -timeout=10
                      -rss_limit_mb=2048 -print_final_stats=1
                      -artifact_prefix=${CMAKE_CURRENT_BINARY_DIR}/fuzz_crash_${unit}- ${corpus} ${seed_dirs})
     set_tests_properties(fuzz/${module}/${unit} PROPERTIES LABELS "fuzz;${module}"
