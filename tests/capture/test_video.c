@@ -147,6 +147,86 @@ KT_TEST(mjpg_round_trip_keeps_size_count_rate_and_pixels)
     kt_video_close(r);
 }
 
+/* The other default container: "mp4v" (MPEG-4 part 2) in .mp4 through OpenCV's FFmpeg
+ * backend. Inter-frame coding at the backend's default quality is lossier than MJPG, so
+ * the checks are what a reader of a user's .mp4 relies on: size, count, rate, the fourcc,
+ * every frame in order (the flat block's level names the frame), and pixels near the
+ * pattern. A half-written .mp4 (no moov box yet) must fail, never read as fewer frames. */
+KT_TEST(mp4v_round_trip_keeps_size_count_rate_and_order)
+{
+    char path[512];
+    tmp_path(path, sizeof path, "roundtrip.mp4");
+    remove(path);
+    KT_ASSERT_OK(write_video(path, FRAMES, 0));
+    KT_ASSERT(count_prefixed(".video_roundtrip") == 0);
+    kt_video_reader *r = NULL;
+    KT_ASSERT_OK(kt_video_open(path, &r));
+    kt_video_info in = kt_video_reader_info(r);
+    KT_ASSERT(in.width == W && in.height == H);
+    KT_ASSERT(in.frame_count == FRAMES);
+    KT_ASSERT_NEAR(in.frame_rate, RATE, 1e-6);
+    KT_ASSERT_MSG(strcmp(in.fourcc, "mp4v") == 0, "fourcc '%s'", in.fourcc);
+    kt_image *img = NULL;
+    KT_ASSERT_OK(kt_image_create(W, H, &img));
+    int n = 0, end = 0;
+    double flat_worst = 0.0, sum = 0.0;
+    for (;;) {
+        double t = -1.0;
+        KT_ASSERT_OK(kt_video_read_gray(r, img, &t, &end));
+        if (end)
+            break;
+        KT_ASSERT_NEAR(t, n / RATE, 1e-6);
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                double d = fabs((double)img->buf[(size_t)y * img->stride + (size_t)x] - pattern(n, x, y));
+                if (x >= 44 && x < 68 && y >= 44 && y < 68)
+                    flat_worst = fmax(flat_worst, d);
+                sum += d;
+            }
+        ++n;
+    }
+    double mean = sum / ((double)n * W * H);
+    printf("mp4v round trip: mean |error| %.3f, %.0f in the flat block (gray levels; frames are 30 apart)\n", mean,
+           flat_worst);
+    KT_ASSERT(n == FRAMES);
+    /* The block levels of neighbouring frames are 30 apart: within 10 names the frame. */
+    KT_ASSERT(flat_worst <= 10.0);
+    KT_ASSERT(mean < 4.0);
+    kt_image_destroy(img);
+    kt_video_close(r);
+
+    /* The first half of the file: the index (moov) is written last, so nothing is readable. */
+    char *data = NULL;
+    size_t size = 0;
+    KT_ASSERT_OK(kt_file_read_all(path, &data, &size));
+    char cut[512];
+    tmp_path(cut, sizeof cut, "half.mp4");
+    FILE *f = fopen(cut, "wb");
+    KT_ASSERT(f != NULL);
+    KT_ASSERT(fwrite(data, 1, size / 2, f) == size / 2);
+    fclose(f);
+    free(data);
+    r = NULL;
+    kt_status st = kt_video_open(cut, &r);
+    if (st == KT_OK) {
+        /* A backend that opens it anyway must not read it as a shorter complete video. */
+        int frames = 0;
+        KT_ASSERT_OK(kt_image_create(W, H, &img));
+        for (;;) {
+            st = kt_video_read_gray(r, img, NULL, &end);
+            if (st != KT_OK || end)
+                break;
+            ++frames;
+        }
+        kt_image_destroy(img);
+        kt_video_close(r);
+        KT_ASSERT_MSG(st != KT_OK, "half an mp4 read as %d complete frames", frames);
+    } else {
+        printf("half an mp4: %s\n", kt_status_detail());
+        KT_ASSERT(r == NULL);
+    }
+}
+
 KT_TEST(identical_frames_give_identical_files)
 {
     char a[512], b[512];
@@ -330,7 +410,8 @@ KT_TEST(color_writer_round_trips_bgr)
     kt_video_close(r);
 }
 
-KT_TEST_MAIN(mjpg_round_trip_keeps_size_count_rate_and_pixels, identical_frames_give_identical_files,
+KT_TEST_MAIN(mjpg_round_trip_keeps_size_count_rate_and_pixels, mp4v_round_trip_keeps_size_count_rate_and_order,
+             identical_frames_give_identical_files,
              missing_and_garbage_files_are_errors, truncated_file_fails_naming_the_frame,
              abort_leaves_no_file_and_keeps_an_existing_one, writer_rejects_bad_options_and_folders,
              color_writer_round_trips_bgr)
