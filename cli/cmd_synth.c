@@ -34,6 +34,8 @@ static void kt__synth_help(FILE *out)
             "  --seed N             noise and background seed (default 1)\n"
             "  --noise SIGMA        sensor noise, gray levels (default 0)\n"
             "  --blur N             motion-blur samples per frame (default 0: none)\n"
+            "  --threads N          render threads, each rendering whole cameras (default 0: one per\n"
+            "                       camera up to the processors; the files are the same for any N)\n"
             "  -q, --quiet / -v, --verbose / -h, --help\n"
             "\n"
             "example:\n"
@@ -45,7 +47,7 @@ static void kt__synth_help(FILE *out)
 int kt_cmd_synth(int argc, char **argv)
 {
     const char *out = NULL, *ms = NULL, *rig = NULL, *size = NULL;
-    long cams = 0, seed = 1, blur = 0;
+    long cams = 0, seed = 1, blur = 0, threads = 0;
     double seconds = 0.0, fps = 30.0, scale = 0.0, noise = 0.0;
     const kt_arg_option options[] = {
         {'o', "output", KT_ARG_STRING, &out},   {0, "markerset", KT_ARG_STRING, &ms},
@@ -53,7 +55,7 @@ int kt_cmd_synth(int argc, char **argv)
         {0, "size", KT_ARG_STRING, &size},      {0, "seconds", KT_ARG_DOUBLE, &seconds},
         {0, "fps", KT_ARG_DOUBLE, &fps},        {0, "scale", KT_ARG_DOUBLE, &scale},
         {0, "seed", KT_ARG_INT, &seed},         {0, "noise", KT_ARG_DOUBLE, &noise},
-        {0, "blur", KT_ARG_INT, &blur},
+        {0, "blur", KT_ARG_INT, &blur},         {0, "threads", KT_ARG_INT, &threads},
     };
     const kt_arg_spec spec = {"synth", options, sizeof options / sizeof options[0], 1, 1, kt__synth_help};
     const char **pos = NULL;
@@ -69,9 +71,10 @@ int kt_cmd_synth(int argc, char **argv)
         return kt_cli_usage_error("synth", "give --rig or --cameras, not both");
     if (cams < 0 || cams > 8)
         return kt_cli_usage_error("synth", "--cameras %ld: expected 1..8", cams);
-    if (seconds < 0 || !(fps >= 1 && fps <= 1000) || scale < 0 || noise < 0 || seed < 0 || blur < 0 || blur > 16)
+    if (seconds < 0 || !(fps >= 1 && fps <= 1000) || scale < 0 || noise < 0 || seed < 0 || blur < 0 || blur > 16 ||
+        threads < 0 || threads > 64)
         return kt_cli_usage_error("synth", "--seconds, --scale, --noise, --seed must be >= 0, --fps in [1, 1000], "
-                                  "--blur in 0..16");
+                                  "--blur in 0..16, --threads in 0..64");
     kt_project p;
     kt_project_defaults(&p);
     if (size) {
@@ -96,6 +99,7 @@ int kt_cmd_synth(int argc, char **argv)
     p.synth_seed = (uint64_t)seed;
     p.synth_noise = noise;
     p.synth_blur = (int)blur;
+    p.synth_threads = (int)threads;
     kt_status s = p.synth_motion ? kt_pipeline_synth(&p, out) : kt_fail(KT_ERR_OUT_OF_MEMORY, "synth: out of memory");
     if (s == KT_OK)
         KT_LOG_INFO("synth: wrote %s (cam<i>.avi, cam<i>.json, rig.json, markerset.json, truth.json, actor.bvh)", out);

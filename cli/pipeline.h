@@ -77,6 +77,7 @@ typedef struct kt_project {
     double synth_noise;     /* gray levels; < 0 in the file: 0 */
     int synth_blur;         /* blur samples */
     int synth_large_tags;   /* built-in markerset with sizes for a 3 m rig (synth "large_tags") */
+    int synth_threads;      /* render threads, 0: one per camera up to the processors (same files) */
     /* cameras (without synth) */
     size_t camera_count;
     char *videos[KT_PROJECT_MAX_CAMERAS];

@@ -198,6 +198,7 @@ kt_status kt_pipeline_synth(const kt_project *p, const char *dir)
     ro.seed = p->synth_seed;
     ro.noise_sigma = p->synth_noise;
     ro.blur_samples = p->synth_blur;
+    ro.threads = p->synth_threads;
     if (ro.blur_samples > 1)
         ro.exposure = 0.2;
     /* The folder is made only once every input has been read, and removed again (when this

@@ -100,9 +100,11 @@ static kt_status kt__flag(kt__pctx *c, const json_t *obj, const char *key, int *
 static kt_status kt__synth(kt__pctx *c, const json_t *o, kt_project *p)
 {
     static const char *const keys[] = {"motion", "bvh_scale", "seconds", "fps",  "rig",  "cameras",
-                                       "width",  "height",    "seed",    "noise", "blur", "large_tags"};
+                                       "width",  "height",    "seed",    "noise", "blur", "large_tags",
+                                       "threads"};
     kt_status s = kt_config_check_keys(c->cfg, o, keys, sizeof keys / sizeof keys[0]);
-    int64_t cams = (int64_t)p->synth_cameras, w = p->synth_width, h = p->synth_height, seed = 1, blur = 0;
+    int64_t cams = (int64_t)p->synth_cameras, w = p->synth_width, h = p->synth_height, seed = 1, blur = 0,
+            threads = p->synth_threads;
     if (s == KT_OK)
         s = kt__path(c, o, "motion", 0, &p->synth_motion);
     if (s == KT_OK && !p->synth_motion && !(p->synth_motion = kt__resolve(".", "builtin:walk")))
@@ -137,12 +139,15 @@ static kt_status kt__synth(kt__pctx *c, const json_t *o, kt_project *p)
         s = kt_config_get_int_or(c->cfg, o, "blur", 0, 16, blur, &blur);
     if (s == KT_OK)
         s = kt__flag(c, o, "large_tags", &p->synth_large_tags);
+    if (s == KT_OK)
+        s = kt_config_get_int_or(c->cfg, o, "threads", 0, 64, threads, &threads);
     if (s == KT_OK) {
         p->synth_cameras = (size_t)cams;
         p->synth_width = (int)w;
         p->synth_height = (int)h;
         p->synth_seed = (uint64_t)seed;
         p->synth_blur = (int)blur;
+        p->synth_threads = (int)threads;
         p->has_synth = 1;
     }
     return s;

@@ -25,8 +25,9 @@
  *     body within KT_RENDER_TAG_DEPTH_BIAS, as a tag glued on cloth would;
  *   - then noise (sigma gray levels, from the seed, the camera and the frame only),
  *     rounding, clamping, and the codec.
- * Deterministic: one thread, no clocks, every random draw from the seed, so two renders
- * with one seed give byte-identical frames and files.
+ * Deterministic: no clocks, every random draw from the seed, camera and frame, so two
+ * renders with one seed give byte-identical frames and files, whatever the thread count
+ * (kt_render_capture renders cameras in parallel; a scene itself is single-threaded).
  *
  * Actor shape: for skeletons with the humanoid's VRM bone names (solver/humanoid.h) the
  * capsules have radii of an adult as fractions of the standing height (render_body.c),
@@ -86,6 +87,9 @@ typedef struct kt_render_options {
     int quality;           /* MJPG quality, 0: 95 */
     uint64_t seed;         /* noise and background texture */
     double visible_fraction; /* unoccluded fraction for "visible", 0: KT_RENDER_VISIBLE_FRACTION */
+    int threads;           /* kt_render_capture's threads, 0..256 (each renders whole cameras);
+                            * 0: one per camera up to the processors online. Files are
+                            * byte-identical for any count. */
 } kt_render_options;
 
 /* One tag's ground truth for one camera and frame. */

@@ -49,6 +49,18 @@ typedef struct kt__camera_data {
     int tiles_x, tiles_y;
 } kt__camera_data;
 
+/* Per-frame buffers, sized once per scene: everything a frame writes besides its image
+ * and truth, so threads with a scratch each render frames of one scene at once. */
+typedef struct kt__render_scratch {
+    double *pose;          /* [param_count] */
+    kt_xform *world;       /* [blur * joint_count] */
+    kt_xform *world_truth; /* [joint_count] */
+    kt__prim *prims;       /* [blur * prim_count] */
+    kt__box *prim_box;     /* [prim_count] */
+    uint32_t *tile_list;   /* [tiles * prim_count] of the largest camera */
+    uint32_t *tile_count;  /* [tiles] */
+} kt__render_scratch;
+
 struct kt_render_scene {
     const kt_motion *motion;
     const kt_markerset *markerset;
@@ -66,15 +78,13 @@ struct kt_render_scene {
     size_t prim_count; /* capsules then tags */
 
     kt__camera_data *cam;
-    /* Per-frame scratch, sized once. */
-    double *pose;         /* [param_count] */
-    kt_xform *world;      /* [blur * joint_count] */
-    kt_xform *world_truth; /* [joint_count] */
-    kt__prim *prims;      /* [blur * prim_count] */
-    kt__box *prim_box;    /* [prim_count] */
-    uint32_t *tile_list;  /* [tiles * prim_count] of the largest camera */
-    uint32_t *tile_count; /* [tiles] */
+    kt__render_scratch scratch; /* kt_render_scene_frame's and kt_render_scene_truth's */
 };
+
+/* render_scene.c: scratch for one thread's frames of `s`; zeroed on failure too, so
+ * kt__render_scratch_free is always safe. */
+kt_status kt__render_scratch_init(const kt_render_scene *s, kt__render_scratch *w);
+void kt__render_scratch_free(kt__render_scratch *w);
 
 /* render_body.c: the actor's capsules for the skeleton, shrunk so no tag of the
  * markerset lies inside one at the rest pose. */
@@ -85,6 +95,10 @@ void kt__render_capsule_ends(const kt_skeleton *skel, const kt__capsule_def *c, 
                              kt_vec3 *b);
 
 /* render_raster.c */
+/* kt_render_scene_frame with the caller's scratch (arguments checked there): the scene
+ * is only read, so threads may call this at once with a scratch each. */
+void kt__render_frame(const kt_render_scene *s, kt__render_scratch *w, size_t camera, size_t frame, kt_image *img,
+                      kt_render_tag_truth *truth);
 /* Nearest positive ray parameter t of origin-0 ray dir d with the capsule, or -1. */
 double kt__ray_capsule(kt_vec3 d, kt_vec3 a, kt_vec3 b, double r);
 /* Ray with a tag primitive: t and the printed albedo, or -1 (missed, back side). */
@@ -98,6 +112,8 @@ kt_status kt__render_camera_setup(const kt_camera *cam, size_t index, const kt_r
 uint64_t kt__render_frame_seed(uint64_t seed, uint64_t camera, uint64_t frame);
 
 /* render_truth.c */
-kt_status kt__render_truth(kt_render_scene *s, size_t camera, const kt_xform *world, kt_render_tag_truth *truth);
+/* The truth of `camera` for the FK frames `world`; uses w->prims' first slot. */
+void kt__render_truth(const kt_render_scene *s, kt__render_scratch *w, size_t camera, const kt_xform *world,
+                      kt_render_tag_truth *truth);
 
 #endif

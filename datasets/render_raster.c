@@ -201,6 +201,14 @@ kt_status kt_render_scene_frame(kt_render_scene *s, size_t camera, size_t frame,
     if (img->width != cam->width || img->height != cam->height)
         return kt_fail(KT_ERR_INVALID_ARG, "render: image %dx%d, camera %zu is %dx%d", img->width, img->height,
                        camera, cam->width, cam->height);
+    kt__render_frame(s, &s->scratch, camera, frame, img, truth);
+    return KT_OK;
+}
+
+void kt__render_frame(const kt_render_scene *s, kt__render_scratch *w, size_t camera, size_t frame, kt_image *img,
+                      kt_render_tag_truth *truth)
+{
+    const kt_camera *cam = &s->cameras[camera];
     const kt_skeleton *skel = s->motion->skel;
     size_t nj = skel->joint_count, np = s->prim_count;
     int blur = s->opt.blur_samples, S = s->opt.supersample;
@@ -212,14 +220,14 @@ kt_status kt_render_scene_frame(kt_render_scene *s, size_t camera, size_t frame,
     half = fmin(half, fmin(t0, fmax(dur - t0, 0.0)));
     for (int k = 0; k < blur; ++k) {
         double dt = blur > 1 ? ((k + 0.5) / blur - 0.5) * 2.0 * half : 0.0;
-        kt_motion_sample(s->motion, t0 + dt, s->pose);
-        kt_fk_run(skel, s->pose, s->world + (size_t)k * nj);
-        kt__render_prims(s, cam, s->world + (size_t)k * nj, s->prims + (size_t)k * np);
+        kt_motion_sample(s->motion, t0 + dt, w->pose);
+        kt_fk_run(skel, w->pose, w->world + (size_t)k * nj);
+        kt__render_prims(s, cam, w->world + (size_t)k * nj, w->prims + (size_t)k * np);
     }
     for (size_t i = 0; i < np; ++i) {
-        s->prim_box[i] = kt__prim_box(s, i, &s->prims[i]);
+        w->prim_box[i] = kt__prim_box(s, i, &w->prims[i]);
         for (int k = 1; k < blur; ++k)
-            kt__box_union(&s->prim_box[i], kt__prim_box(s, i, &s->prims[(size_t)k * np + i]));
+            kt__box_union(&w->prim_box[i], kt__prim_box(s, i, &w->prims[(size_t)k * np + i]));
     }
     const kt__camera_data *cd = &s->cam[camera];
     size_t tiles = (size_t)cd->tiles_x * (size_t)cd->tiles_y;
@@ -227,11 +235,11 @@ kt_status kt_render_scene_frame(kt_render_scene *s, size_t camera, size_t frame,
         const kt__box *tb = &cd->tile_box[t];
         uint32_t n = 0;
         for (size_t i = 0; i < np; ++i) {
-            const kt__box *b = &s->prim_box[i];
+            const kt__box *b = &w->prim_box[i];
             if (b->x0 <= tb->x1 && b->x1 >= tb->x0 && b->y0 <= tb->y1 && b->y1 >= tb->y0)
-                s->tile_list[t * np + n++] = (uint32_t)i;
+                w->tile_list[t * np + n++] = (uint32_t)i;
         }
-        s->tile_count[t] = n;
+        w->tile_count[t] = n;
     }
     kt_vec3 light_cam[KT_RENDER_MAX_BLUR];
     kt_vec3 lc = kt_quat_rotate(kt_quat_conj(cam->world_from_camera.q), s->light_dir);
@@ -246,8 +254,8 @@ kt_status kt_render_scene_frame(kt_render_scene *s, size_t camera, size_t frame,
     for (int ty = 0; ty < cd->tiles_y; ++ty)
         for (int tx = 0; tx < cd->tiles_x; ++tx) {
             size_t t = (size_t)ty * (size_t)cd->tiles_x + (size_t)tx;
-            uint32_t count = s->tile_count[t];
-            const uint32_t *list = s->tile_list + t * np;
+            uint32_t count = w->tile_count[t];
+            const uint32_t *list = w->tile_list + t * np;
             int y1 = (ty + 1) * KT__TILE < H ? (ty + 1) * KT__TILE : H;
             int x1 = (tx + 1) * KT__TILE < W ? (tx + 1) * KT__TILE : W;
             for (int y = ty * KT__TILE; y < y1; ++y) {
@@ -272,7 +280,7 @@ kt_status kt_render_scene_frame(kt_render_scene *s, size_t camera, size_t frame,
                             /* Time strata spread over the pixel and shifted pixel to pixel. */
                             int k = (sx + sy * S + x + 3 * y) % blur;
                             int hit = 0;
-                            sum += kt__shade(s, s->prims + (size_t)k * np, list, count, d, light_cam[k], bg[x], &hit);
+                            sum += kt__shade(s, w->prims + (size_t)k * np, list, count, d, light_cam[k], bg[x], &hit);
                         }
                     }
                     double v = sum * inv + (sigma > 0.0 ? sigma * kt_rng_gaussian(&rng) : 0.0);
@@ -281,8 +289,8 @@ kt_status kt_render_scene_frame(kt_render_scene *s, size_t camera, size_t frame,
             }
         }
     if (!truth)
-        return KT_OK;
-    kt_motion_sample(s->motion, t0, s->pose);
-    kt_fk_run(skel, s->pose, s->world_truth);
-    return kt__render_truth(s, camera, s->world_truth, truth);
+        return;
+    kt_motion_sample(s->motion, t0, w->pose);
+    kt_fk_run(skel, w->pose, w->world_truth);
+    kt__render_truth(s, w, camera, w->world_truth, truth);
 }

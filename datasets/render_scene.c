@@ -52,11 +52,12 @@ static kt_status kt__resolve_options(const kt_render_options *in, kt_render_opti
     if (!(o->light >= 0.0 && o->light <= 4.0) || !(o->ambient >= 0.0 && o->ambient <= 4.0) ||
         !(o->body_albedo > 0.0 && o->body_albedo <= 1.0) || o->background_level < 0 || o->background_level > 255 ||
         !(o->visible_fraction > 0.0 && o->visible_fraction <= 1.0) || !isfinite(o->frame_rate) ||
-        o->frame_rate < 0.0 || o->quality < 0 || o->quality > 100 ||
+        o->frame_rate < 0.0 || o->quality < 0 || o->quality > 100 || o->threads < 0 || o->threads > 256 ||
         (o->background != KT_RENDER_BACKGROUND_TEXTURE && o->background != KT_RENDER_BACKGROUND_FLAT))
         return kt_fail(KT_ERR_INVALID_ARG,
                        "render options: light, ambient 0..4, body_albedo (0, 1], background_level 0..255, "
-                       "visible_fraction (0, 1], frame_rate >= 0, quality 0..100, a known background expected");
+                       "visible_fraction (0, 1], frame_rate >= 0, quality 0..100, threads 0..256, a known background "
+                       "expected");
     return KT_OK;
 }
 
@@ -184,14 +185,45 @@ void kt_render_scene_destroy(kt_render_scene *s)
     free(s->cam);
     free(s->capsules);
     free(s->tags);
-    free(s->pose);
-    free(s->world);
-    free(s->world_truth);
-    free(s->prims);
-    free(s->prim_box);
-    free(s->tile_list);
-    free(s->tile_count);
+    kt__render_scratch_free(&s->scratch);
     free(s);
+}
+
+void kt__render_scratch_free(kt__render_scratch *w)
+{
+    free(w->pose);
+    free(w->world);
+    free(w->world_truth);
+    free(w->prims);
+    free(w->prim_box);
+    free(w->tile_list);
+    free(w->tile_count);
+    memset(w, 0, sizeof *w);
+}
+
+kt_status kt__render_scratch_init(const kt_render_scene *s, kt__render_scratch *w)
+{
+    memset(w, 0, sizeof *w);
+    const kt_skeleton *skel = s->motion->skel;
+    size_t tiles = 0;
+    for (size_t i = 0; i < s->camera_count; ++i) {
+        size_t t = (size_t)s->cam[i].tiles_x * (size_t)s->cam[i].tiles_y;
+        tiles = t > tiles ? t : tiles;
+    }
+    size_t nb = (size_t)s->opt.blur_samples, nj = skel->joint_count;
+    size_t np = s->prim_count ? s->prim_count : 1;
+    w->pose = malloc((skel->param_count ? skel->param_count : 1) * sizeof *w->pose);
+    w->world = malloc(nb * nj * sizeof *w->world);
+    w->world_truth = malloc(nj * sizeof *w->world_truth);
+    w->prims = malloc(nb * np * sizeof *w->prims);
+    w->prim_box = malloc(np * sizeof *w->prim_box);
+    w->tile_list = malloc((tiles ? tiles : 1) * np * sizeof *w->tile_list);
+    w->tile_count = malloc((tiles ? tiles : 1) * sizeof *w->tile_count);
+    if (!w->pose || !w->world || !w->world_truth || !w->prims || !w->prim_box || !w->tile_list || !w->tile_count) {
+        kt__render_scratch_free(w);
+        return kt_fail(KT_ERR_OUT_OF_MEMORY, "render: out of memory for the frame buffers");
+    }
+    return KT_OK;
 }
 
 kt_status kt_render_scene_create(const kt_motion *motion, const kt_markerset *markerset, const kt_camera *cameras,
@@ -234,30 +266,15 @@ kt_status kt_render_scene_create(const kt_motion *motion, const kt_markerset *ma
     st = kt__render_body_build(skel, markerset, &s->capsules, &s->capsule_count);
     if (st == KT_OK)
         st = kt__tags_build(s);
-    size_t tiles = 0;
-    for (size_t i = 0; i < camera_count; ++i) {
-        size_t t = (size_t)((cameras[i].width + KT__TILE - 1) / KT__TILE) *
-                   (size_t)((cameras[i].height + KT__TILE - 1) / KT__TILE);
-        tiles = t > tiles ? t : tiles;
-    }
     if (st == KT_OK) {
-        size_t nb = (size_t)o.blur_samples, nj = skel->joint_count;
         s->prim_count = s->capsule_count + s->tag_count;
-        size_t np = s->prim_count ? s->prim_count : 1;
-        s->pose = malloc((skel->param_count ? skel->param_count : 1) * sizeof *s->pose);
-        s->world = malloc(nb * nj * sizeof *s->world);
-        s->world_truth = malloc(nj * sizeof *s->world_truth);
-        s->prims = malloc(nb * np * sizeof *s->prims);
-        s->prim_box = malloc(np * sizeof *s->prim_box);
-        s->tile_list = malloc(tiles * np * sizeof *s->tile_list);
-        s->tile_count = malloc(tiles * sizeof *s->tile_count);
-        s->cam = calloc(camera_count, sizeof *s->cam);
-        if (!s->pose || !s->world || !s->world_truth || !s->prims || !s->prim_box || !s->tile_list ||
-            !s->tile_count || !s->cam)
-            st = kt_fail(KT_ERR_OUT_OF_MEMORY, "render: out of memory for the frame buffers");
+        if (!(s->cam = calloc(camera_count, sizeof *s->cam)))
+            st = kt_fail(KT_ERR_OUT_OF_MEMORY, "render: out of memory for the cameras");
     }
     for (size_t i = 0; st == KT_OK && i < camera_count; ++i)
         st = kt__render_camera_setup(&cameras[i], i, &o, o.seed, &s->cam[i]);
+    if (st == KT_OK)
+        st = kt__render_scratch_init(s, &s->scratch);
     if (st != KT_OK) {
         kt_render_scene_destroy(s);
         return st;

@@ -12,10 +12,11 @@
 
 #define KT__OCC_GRID 8
 
-kt_status kt__render_truth(kt_render_scene *s, size_t camera, const kt_xform *world, kt_render_tag_truth *truth)
+void kt__render_truth(const kt_render_scene *s, kt__render_scratch *w, size_t camera, const kt_xform *world,
+                      kt_render_tag_truth *truth)
 {
     const kt_camera *cam = &s->cameras[camera];
-    kt__prim *prims = s->prims; /* reuse sub-frame 0's slot: the frame time's geometry */
+    kt__prim *prims = w->prims; /* reuse sub-frame 0's slot: the frame time's geometry */
     kt__render_prims(s, cam, world, prims);
     for (size_t t = 0; t < s->tag_count; ++t) {
         const kt__tag_def *def = &s->tags[t];
@@ -80,14 +81,15 @@ kt_status kt__render_truth(kt_render_scene *s, size_t camera, const kt_xform *wo
         o->unoccluded = o->in_front ? (double)clear / (KT__OCC_GRID * KT__OCC_GRID) : 0.0;
         o->visible = o->in_front && o->facing && o->in_image && o->unoccluded >= s->opt.visible_fraction;
     }
-    return KT_OK;
 }
 
 kt_status kt_render_scene_truth(kt_render_scene *s, size_t camera, size_t frame, kt_render_tag_truth *truth)
 {
     if (!s || !truth || camera >= s->camera_count || frame >= s->frame_count)
         return kt_fail(KT_ERR_INVALID_ARG, "render truth: camera %zu / frame %zu out of range", camera, frame);
-    kt_motion_sample(s->motion, (double)frame / s->frame_rate, s->pose);
-    kt_fk_run(s->motion->skel, s->pose, s->world_truth);
-    return kt__render_truth(s, camera, s->world_truth, truth);
+    kt__render_scratch *w = &s->scratch;
+    kt_motion_sample(s->motion, (double)frame / s->frame_rate, w->pose);
+    kt_fk_run(s->motion->skel, w->pose, w->world_truth);
+    kt__render_truth(s, w, camera, w->world_truth, truth);
+    return KT_OK;
 }

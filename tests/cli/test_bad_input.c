@@ -124,6 +124,7 @@ static const bad_case kt__cases[] = {
      {"s"}},
     {"synth builtin:walk --rig @D/in/empty.json -o @D/out/s", 3, {"empty.json", "expected"}, {"s"}},
     {"synth builtin:walk --cameras 99 -o @D/out/s", 2, {"--cameras 99", "1..8"}, {"s"}},
+    {"synth builtin:walk --threads 65 -o @D/out/s", 2, {"--threads in 0..64"}, {"s"}},
     {"synth builtin:walk -o @D/in/file.txt/s", 1, {"file.txt/s", "Not a directory"}, {NULL}},
     /* track */
     {"track --camera @D/in/huge_camera.json @D/in/cut.avi --markerset " GAIT " -o @D/out/t", 3,

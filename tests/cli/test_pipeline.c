@@ -161,6 +161,14 @@ KT_TEST(project_errors_point_into_the_file)
     KT_ASSERT_STATUS(KT_ERR_PARSE, kt_project_read_string("{\"synth\": {\"large_tags\": 3}, "
                                                           "\"characters\": [\"builtin:tall\"]}", "p.json", ".", &p));
     KT_ASSERT(strstr(kt_status_detail(), "large_tags"));
+    /* render threads: 0..64, 0 (one per camera) by default */
+    KT_ASSERT_OK(kt_project_read_string("{\"synth\": {\"threads\": 3}, \"characters\": [\"builtin:tall\"]}", "p.json",
+                                        ".", &p));
+    KT_ASSERT(p.synth_threads == 3);
+    kt_project_release(&p);
+    KT_ASSERT_STATUS(KT_ERR_PARSE, kt_project_read_string("{\"synth\": {\"threads\": 65}, "
+                                                          "\"characters\": [\"builtin:tall\"]}", "p.json", ".", &p));
+    KT_ASSERT(strstr(kt_status_detail(), "threads"));
 }
 
 KT_TEST_MAIN(second_run_skips_every_stage, editing_an_input_reruns_downstream_only,

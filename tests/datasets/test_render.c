@@ -25,7 +25,7 @@ static int same_file(const char *a, const char *b)
 static void fresh_dir(char *buf, size_t cap, const char *name)
 {
     snprintf(buf, cap, "%s/render_%s", KT_TEST_TMP, name);
-    char cmd[1200];
+    char cmd[4096];
     snprintf(cmd, sizeof cmd, "rm -rf '%s' && mkdir -p '%s'", buf, buf);
     if (system(cmd) != 0)
         buf[0] = '\0';
@@ -45,13 +45,19 @@ static int dir_entries(const char *dir)
     return n;
 }
 
-static kt_status small_capture(const fixture *f, uint64_t seed, const char *dir)
+static kt_status small_capture_threads(const fixture *f, uint64_t seed, int threads, const char *dir)
 {
     kt_render_options o = {0};
     o.seed = seed;
+    o.threads = threads;
     o.noise_sigma = 2.0;
     o.blur_samples = 2;
     return kt_render_capture(f->motion, f->ms, f->cams, f->cam_count, &o, dir);
+}
+
+static kt_status small_capture(const fixture *f, uint64_t seed, const char *dir)
+{
+    return small_capture_threads(f, seed, 0, dir);
 }
 
 KT_TEST(capture_is_deterministic_per_seed_and_writes_every_file)
@@ -96,6 +102,37 @@ KT_TEST(capture_is_deterministic_per_seed_and_writes_every_file)
     const json_t *cams = json_object_get(json_array_get(frames, 0), "cameras");
     KT_ASSERT(json_array_size(cams) == 2 && json_array_size(json_array_get(cams, 0)) == f.ms->tag_count);
     kt_config_destroy(cfg);
+    fixture_free(&f);
+}
+
+/* Cameras render in parallel (thread i: cameras i, i + T, ...), each thread with its own
+ * scratch; every file must be the same for 1, 2 and 3 threads over 3 cameras (2 threads:
+ * one renders two cameras, so a frame's cameras finish in different orders). */
+KT_TEST(capture_files_are_the_same_for_any_thread_count)
+{
+    fixture f;
+    KT_ASSERT(fixture_make(&f, 0.3, 3, 2.6, 320, 240));
+    char dirs[3][512];
+    const int threads[3] = {1, 2, 3};
+    for (int i = 0; i < 3; ++i) {
+        char name[32];
+        snprintf(name, sizeof name, "threads_%d", threads[i]);
+        fresh_dir(dirs[i], sizeof dirs[i], name);
+        double t0 = fixture_now();
+        KT_ASSERT_OK(small_capture_threads(&f, 7, threads[i], dirs[i]));
+        printf("3 cameras x 10 frames at 320x240 on %d thread(s): %.2f s wall\n", threads[i], fixture_now() - t0);
+    }
+    static const char *const files[] = {"cam0.avi", "cam1.avi", "cam2.avi", "truth.json"};
+    for (int i = 1; i < 3; ++i)
+        for (size_t k = 0; k < sizeof files / sizeof files[0]; ++k) {
+            char pa[600], pb[600];
+            snprintf(pa, sizeof pa, "%s/%s", dirs[0], files[k]);
+            snprintf(pb, sizeof pb, "%s/%s", dirs[i], files[k]);
+            KT_ASSERT_MSG(same_file(pa, pb), "%s differs between 1 and %d threads", files[k], threads[i]);
+        }
+    kt_render_options o = {0};
+    o.threads = -1;
+    KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_render_capture(f.motion, f.ms, f.cams, f.cam_count, &o, dirs[0]));
     fixture_free(&f);
 }
 
@@ -277,6 +314,6 @@ KT_TEST(rig_default_and_file_round_trip)
     KT_ASSERT(strstr(kt_status_detail(), "rig.json:1:2") != NULL);
 }
 
-KT_TEST_MAIN(capture_is_deterministic_per_seed_and_writes_every_file,
+KT_TEST_MAIN(capture_is_deterministic_per_seed_and_writes_every_file, capture_files_are_the_same_for_any_thread_count,
              occluded_and_back_facing_tags_are_hidden_in_truth_and_image, humanoid_back_tags_are_hidden_from_the_front,
              bad_input_fails_clearly_without_output, rig_default_and_file_round_trip)
