@@ -29,6 +29,11 @@ kt_status kt_tracker_options_validate(const kt_tracker_options *o)
         return s;
     if (o->full_frame_interval < 0)
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: full_frame_interval %d, expected >= 0", o->full_frame_interval);
+    if (o->body_full_frame_interval < 0)
+        return kt_fail(KT_ERR_INVALID_ARG, "tracker: body_full_frame_interval %d, expected >= 0",
+                       o->body_full_frame_interval);
+    if (!(o->body_region_pad >= 0.0 && o->body_region_pad <= 100.0))
+        return kt_fail(KT_ERR_INVALID_ARG, "tracker: body_region_pad %g, expected 0..100", o->body_region_pad);
     if (!(o->roi_pad_px >= 0.0 && o->roi_pad_px <= 4096.0) || !(o->roi_pad_fraction >= 0.0 && o->roi_pad_fraction <= 100.0))
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: roi_pad_px %g / roi_pad_fraction %g out of range", o->roi_pad_px,
                        o->roi_pad_fraction);
@@ -80,6 +85,8 @@ kt_tracker_options kt__trk_resolve(const kt_tracker_options *in)
         o.recall_frames = KT_TRACKER_RECALL_FRAMES_DEFAULT;
     if (o.coarse_decimate == 0.0)
         o.coarse_decimate = KT_TRACKER_COARSE_DECIMATE_DEFAULT;
+    if (o.body_full_frame_interval == 0)
+        o.body_full_frame_interval = KT_TRACKER_BODY_FULL_FRAME_INTERVAL_DEFAULT;
     o.detector.nthreads = 1;
     return o;
 }

@@ -59,6 +59,7 @@ extern "C" {
 #define KT_TRACKER_VIEW_AGREEMENT_DEFAULT 0.5 /* rad */
 #define KT_TRACKER_RECALL_FRAMES_DEFAULT 10
 #define KT_TRACKER_COARSE_DECIMATE_DEFAULT (-1.0) /* off (see coarse_decimate) */
+#define KT_TRACKER_BODY_FULL_FRAME_INTERVAL_DEFAULT 14
 
 /* One camera: its video and its calibration. */
 typedef struct kt_track_camera {
@@ -111,6 +112,22 @@ typedef struct kt_tracker_options {
     int no_recall;
     int recall_frames;
     double coarse_decimate;
+    /* The body region (with the recall searches on): between full-frame passes, while any
+     * tag is tracked, the frame is detected in one region, the bounding box of the tracked
+     * tags' regions padded by body_region_pad x the largest tracked tag's size in pixels
+     * (0: none), instead of a region per tag plus the recall searches. The markerset is
+     * worn by one actor, so tags turning towards the camera or coming out from behind a
+     * limb appear inside or next to the box of those tracked, and are found on the frame
+     * they appear instead of at the next full-frame pass. While it runs, the full-frame
+     * passes come every body_full_frame_interval frames (0:
+     * KT_TRACKER_BODY_FULL_FRAME_INTERVAL_DEFAULT), full_frame_interval otherwise (nothing
+     * tracked). A box over roi_max_area of the image: a full-frame pass. no_body_region
+     * nonzero: off (a region per tag and the recall searches, as before). On bench_track
+     * (3 s clip) it took recall from 98.1 % to 99.5 % and the speedup from 2.9x to 3.5x
+     * (docs/capture.md). */
+    int no_body_region;
+    double body_region_pad;
+    int body_full_frame_interval;
     /* Threads for decoding and detection; 0: 2. Detection workers are min(threads,
      * cameras); threads >= 2 x cameras adds a decoding thread per camera. */
     int threads;

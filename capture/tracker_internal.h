@@ -88,6 +88,7 @@ typedef struct kt__trk_cam {
     size_t redo_count;
     size_t capacity;
     int frames_since_full;
+    int body_last; /* the last frame was detected in the body region (tracker_roi.c) */
     kt_video_writer *overlay;
     kt_track_camera_report rep;
     int ended;

@@ -207,6 +207,45 @@ static size_t kt__predict_boxes(kt__trk_cam *c, int64_t k, double *area_fraction
     return nb;
 }
 
+/* The body region: one box around all the tracked tags' regions (c->boxes[0..nb)),
+ * padded by body_region_pad times the largest tag's size in pixels, into c->boxes[0].
+ * One actor's tags lie on one body, so a tag turning towards the camera or coming out
+ * from behind a limb appears inside or next to the box of those already tracked; one
+ * detection over it costs about its area, often no more than the separate regions with
+ * their recall searches. *area_fraction: its area over the image's. */
+static void kt__body_box(kt__trk_cam *c, size_t nb, double *area_fraction)
+{
+    kt__trk_box u = c->boxes[0];
+    for (size_t i = 1; i < nb; ++i) {
+        const kt__trk_box *b = &c->boxes[i];
+        u.x0 = b->x0 < u.x0 ? b->x0 : u.x0;
+        u.y0 = b->y0 < u.y0 ? b->y0 : u.y0;
+        u.x1 = b->x1 > u.x1 ? b->x1 : u.x1;
+        u.y1 = b->y1 > u.y1 ? b->y1 : u.y1;
+    }
+    double size = 0.0;
+    for (size_t t = 0; t < c->ms->tag_count; ++t) {
+        const kt__trk_seen *s = &c->seen[t];
+        if (!s->tracked)
+            continue;
+        double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+        for (int q = 0; q < 8; ++q) {
+            lo[q & 1] = fmin(lo[q & 1], s->c_last[q]);
+            hi[q & 1] = fmax(hi[q & 1], s->c_last[q]);
+        }
+        size = fmax(size, fmax(hi[0] - lo[0], hi[1] - lo[1]));
+    }
+    double pad = c->o->body_region_pad * size;
+    double x0 = floor((u.x0 - pad) / KT__ALIGN) * KT__ALIGN, y0 = floor((u.y0 - pad) / KT__ALIGN) * KT__ALIGN;
+    double x1 = ceil((u.x1 + pad) / KT__ALIGN) * KT__ALIGN, y1 = ceil((u.y1 + pad) / KT__ALIGN) * KT__ALIGN;
+    u.x0 = (int)fmax(0.0, x0);
+    u.y0 = (int)fmax(0.0, y0);
+    u.x1 = (int)fmin((double)c->width, x1);
+    u.y1 = (int)fmin((double)c->height, y1);
+    c->boxes[0] = u;
+    *area_fraction = kt__area(u.x0, u.y0, u.x1, u.y1) / ((double)c->width * (double)c->height);
+}
+
 bool kt__trk_away_from_cut(const kt__trk_cam *c, const kt__trk_box *r, const kt_tag_detection *d)
 {
     double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
@@ -336,7 +375,10 @@ kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, siz
     size_t count = 0;
     double area = 1.0;
     size_t nb = 0;
-    int full = c->o->full_frame_only || c->frames_since_full + 1 >= c->o->full_frame_interval;
+    /* While the body region runs, tags coming into view near the body are found on the
+     * frame they appear, so the periodic pass (for tags far from it) can be rarer. */
+    const int interval = c->body_last ? c->o->body_full_frame_interval : c->o->full_frame_interval;
+    int full = c->o->full_frame_only || c->frames_since_full + 1 >= interval;
     if (!full) {
         nb = kt__predict_boxes(c, k, &area);
         /* With nothing tracked the recall searches (memory, coarse pass) look for tags
@@ -345,16 +387,25 @@ kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, siz
         full = (nb == 0 && (c->o->no_recall || c->rep.full_frame_passes == 0)) || area > c->o->roi_max_area;
     }
     kt_status s = KT_OK;
+    int body = 0;
+    if (!full && nb > 0 && !c->o->no_recall && !c->o->no_body_region) {
+        kt__body_box(c, nb, &area);
+        body = 1;
+        full = area > c->o->roi_max_area;
+    }
+    c->body_last = body && !full;
     if (!full) {
         int need_full = 0;
-        s = kt__detect_roi(c, img, nb, &count, &need_full);
+        s = kt__detect_roi(c, img, body ? 1 : nb, &count, &need_full);
         /* With the recall searches a lost tag is looked for around its last place and
          * by the coarse pass; without them only a full-frame pass finds it again. */
         if (s == KT_OK && need_full && !c->o->no_full_frame_on_loss && c->o->no_recall)
             full = 1;
         else
             c->frames_since_full++;
-        if (s == KT_OK && !full && !c->o->no_recall)
+        /* The body region covers the recall searches' places near the body; on
+         * bench_track they found nothing more there (tracker.h). */
+        if (s == KT_OK && !full && !c->o->no_recall && !body)
             s = kt__trk_recall(c, img, k, &count);
         if (s == KT_OK && !full)
             s = kt__redo(c, img, &count);
