@@ -24,6 +24,16 @@
  * of the tag's size (about one cell of tag36h11's quiet ring). */
 #define KT__EDGE_MARGIN_PX 2.0
 #define KT__EDGE_MARGIN_FRACTION 0.15
+/* A lost tag's place in the body region grows this much per frame gone, up to the cap
+ * (the memory search's figures, tracker_recall.c). */
+#define KT__BODY_GROWTH_PX 2.0
+#define KT__BODY_GROWTH_MAX_PX 24.0
+/* ... for tags last seen at most this many frames ago: those lost in the previous frame.
+ * On tests/capture/test_tracker.c's 720p cameras it keeps tags at the edge of a partial
+ * view in the box (without it 96.9 % of the full frame's tag-views instead of 98.6 %); on
+ * bench_track a window of 3 frames cost 0.3x of the speedup and 10 frames 0.35x, for no
+ * tag more. */
+#define KT__BODY_LOST_FRAMES 2
 
 void kt_track_clock_init(kt_track_clock *c, double rate)
 {
@@ -213,8 +223,19 @@ static size_t kt__predict_boxes(kt__trk_cam *c, int64_t k, double *area_fraction
  * from behind a limb appears inside or next to the box of those already tracked; one
  * detection over it costs about its area, often no more than the separate regions with
  * their recall searches. *area_fraction: its area over the image's. */
-static void kt__body_box(kt__trk_cam *c, size_t nb, double *area_fraction)
+static void kt__body_box(kt__trk_cam *c, int64_t k, size_t nb, double *area_fraction)
 {
+    /* Tags lost in the previous frame: their last place, grown as the memory search's
+     * region (tracker_recall.c) grows, so a tag at the body's edge that flickers out (a
+     * hand turning, a foot lifting) keeps the box over where it comes back. */
+    for (size_t t = 0; t < c->ms->tag_count; ++t) {
+        const kt__trk_seen *s = &c->seen[t];
+        if (s->tracked || !s->ever || k - s->slot_last > KT__BODY_LOST_FRAMES || nb >= 3 * c->ms->tag_count)
+            continue;
+        double gone = (double)(k - s->slot_last);
+        if (kt__trk_box_around(c, s->c_last, fmin(KT__BODY_GROWTH_PX * gone, KT__BODY_GROWTH_MAX_PX), &c->boxes[nb]))
+            ++nb;
+    }
     kt__trk_box u = c->boxes[0];
     for (size_t i = 1; i < nb; ++i) {
         const kt__trk_box *b = &c->boxes[i];
@@ -389,7 +410,7 @@ kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, siz
     kt_status s = KT_OK;
     int body = 0;
     if (!full && nb > 0 && !c->o->no_recall && !c->o->no_body_region) {
-        kt__body_box(c, nb, &area);
+        kt__body_box(c, k, nb, &area);
         body = 1;
         full = area > c->o->roi_max_area;
     }
@@ -403,8 +424,7 @@ kt_status kt__trk_cam_detect(kt__trk_cam *c, const kt_image *img, int64_t k, siz
             full = 1;
         else
             c->frames_since_full++;
-        /* The body region covers the recall searches' places near the body; on
-         * bench_track they found nothing more there (tracker.h). */
+        /* The body region stands for the per-camera recall searches (tracker.h). */
         if (s == KT_OK && !full && !c->o->no_recall && !body)
             s = kt__trk_recall(c, img, k, &count);
         if (s == KT_OK && !full)
