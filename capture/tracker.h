@@ -6,7 +6,8 @@
  *      capture frame k + camera.frame_offset);
  *   2. detect the markerset's tags (capture/detect.h), either on the full frame or in
  *      regions of interest around each tracked tag's predicted corners (constant velocity
- *      on the corners), with a full-frame pass every full_frame_interval frames, and
+ *      on the corners; by default one body region around all of them, see
+ *      no_body_region), with a full-frame pass every full_frame_interval frames, and
  *      recall searches for the tags not tracked (their last place, tags on the same bone,
  *      a coarse full-frame pass; see the options);
  * Then per capture frame and tag (on the calling thread, in frame order):
@@ -114,8 +115,10 @@ typedef struct kt_tracker_options {
     double coarse_decimate;
     /* The body region (with the recall searches on): between full-frame passes, while any
      * tag is tracked, the frame is detected in one region, the bounding box of the tracked
-     * tags' regions padded by body_region_pad x the largest tracked tag's size in pixels
-     * (0: none), instead of a region per tag plus the recall searches. The markerset is
+     * tags' regions and the last places of those lost in the previous frame, padded by
+     * body_region_pad x the largest tracked tag's size in pixels (0: none), instead of a
+     * region per tag plus the recall searches (those then run only on frames with
+     * nothing tracked). The markerset is
      * worn by one actor, so tags turning towards the camera or coming out from behind a
      * limb appear inside or next to the box of those tracked, and are found on the frame
      * they appear instead of at the next full-frame pass. While it runs, the full-frame
@@ -123,8 +126,8 @@ typedef struct kt_tracker_options {
      * KT_TRACKER_BODY_FULL_FRAME_INTERVAL_DEFAULT), full_frame_interval otherwise (nothing
      * tracked). A box over roi_max_area of the image: a full-frame pass. no_body_region
      * nonzero: off (a region per tag and the recall searches, as before). On bench_track
-     * (3 s clip) it took recall from 98.1 % to 99.5 % and the speedup from 2.9x to 3.5x
-     * (docs/capture.md). */
+     * it took the 3 s clip from 2.9x at 98.1 % recall to 3.3x at 99.5 %, the 6 s clip from
+     * 3.7x at 98.9 % to 4.1x at 99.4 % (docs/capture.md). */
     int no_body_region;
     double body_region_pad;
     int body_full_frame_interval;

@@ -217,8 +217,9 @@ static size_t kt__predict_boxes(kt__trk_cam *c, int64_t k, double *area_fraction
     return nb;
 }
 
-/* The body region: one box around all the tracked tags' regions (c->boxes[0..nb)),
- * padded by body_region_pad times the largest tag's size in pixels, into c->boxes[0].
+/* The body region: one box around all the tracked tags' regions (c->boxes[0..nb)) and
+ * the places of tags lost in the previous frame, padded by body_region_pad times the
+ * largest tracked tag's size in pixels, into c->boxes[0].
  * One actor's tags lie on one body, so a tag turning towards the camera or coming out
  * from behind a limb appears inside or next to the box of those already tracked; one
  * detection over it costs about its area, often no more than the separate regions with
