@@ -13,8 +13,9 @@
  * Agreement: of those, the fraction whose corners match within 0.01 px.
  *
  * Usage: bench_track [--seconds S] (default 3) [--coarse D] [--interval N] [--pad-px P]
- * [--pad-fraction F] [--no-recall]: the tracker's coarse_decimate, full_frame_interval,
- * roi_pad_px, roi_pad_fraction and no_recall options (defaults otherwise).
+ * [--pad-fraction F] [--no-recall] [--no-body-region]: the tracker's coarse_decimate,
+ * full_frame_interval, roi_pad_px, roi_pad_fraction, no_recall and no_body_region options
+ * (defaults otherwise).
  */
 #include <math.h>
 #include <stdio.h>
@@ -52,7 +53,7 @@ static double cpu_now(void)
 int main(int argc, char **argv)
 {
     double seconds = 3.0, coarse = 0.0, pad_px = 0.0, pad_fraction = 0.0;
-    int no_recall = 0, interval = 0;
+    int no_recall = 0, no_body = 0, interval = 0;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--seconds") == 0 && i + 1 < argc)
             seconds = atof(argv[++i]);
@@ -66,9 +67,12 @@ int main(int argc, char **argv)
             interval = atoi(argv[++i]);
         else if (strcmp(argv[i], "--no-recall") == 0)
             no_recall = 1;
+        else if (strcmp(argv[i], "--no-body-region") == 0)
+            no_body = 1;
         else {
             fprintf(stderr, "usage: bench_track [--seconds S] [--coarse DECIMATE (negative: off)] "
-                            "[--interval FULL_FRAME_INTERVAL] [--pad-px PX] [--pad-fraction F] [--no-recall]\n");
+                            "[--interval FULL_FRAME_INTERVAL] [--pad-px PX] [--pad-fraction F] [--no-recall] "
+                            "[--no-body-region]\n");
             return 2;
         }
     }
@@ -133,6 +137,7 @@ int main(int argc, char **argv)
     to.detector = dopt;
     to.coarse_decimate = coarse;
     to.no_recall = no_recall;
+    to.no_body_region = no_body;
     to.full_frame_interval = interval;
     to.roi_pad_px = pad_px;
     to.roi_pad_fraction = pad_fraction;
