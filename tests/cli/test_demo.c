@@ -69,8 +69,9 @@ KT_TEST(demo_runs_the_pipeline_and_reuses_it)
     KT_ASSERT(strstr(buf, "tall") && strstr(buf, "stocky") && strstr(buf, "foot sliding"));
     KT_ASSERT(strstr(buf, "6 ran, 0 up to date"));
     /* The figures (docs/pipeline.md, "The demo's figures"): measured 90.0 % tracked, tag
-     * error 2.5 mm, joint angles 5.83 deg, hands/feet 1.35 cm, 8 contacts on each character;
-     * the bounds leave ~25 %. Aim: 100 %, a few mm, a few degrees, 1-2 cm. */
+     * error 2.5 mm, joint angles 5.83 deg, hands/feet 1.35 cm, 8 contacts on each character
+     * (session 4, with the tracker's body region: 89.2 %, 2.5 mm, 5.85 deg, 1.17 cm); the
+     * bounds leave ~25 %. Aim: 100 %, a few mm, a few degrees, 1-2 cm. */
     double tracked = 1e9, tag_mm = 1e9, joint_deg = 1e9, eff_cm = 1e9;
     const char *t = strstr(buf, "tracking:");
     KT_ASSERT(t && sscanf(t, "tracking: %lf %% of tag-frames tracked; tag position error mean %lf", &tracked,
@@ -101,7 +102,7 @@ KT_TEST(demo_runs_the_pipeline_and_reuses_it)
     KT_ASSERT(characters == 2);
     /* The same figures read back from the output folder (cli/pipeline.h), and those the
      * console leaves out: measured 8.87 deg over all joints (worst leftLowerArm 14.2 deg) and
-     * 5.64 deg without twist. */
+     * 5.64 deg without twist (session 4: 8.90, 14.5 and 5.67). */
     kt_pipeline_accuracy a;
     KT_ASSERT_OK(kt_pipeline_accuracy_measure(dir, &a));
     printf("accuracy: %zu frames; joint angles without twist %.2f deg, all joints %.2f deg, worst %s %.1f deg\n",
