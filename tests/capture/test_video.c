@@ -88,6 +88,45 @@ static kt_status write_video(const char *path, int frames, int quality)
     return kt_video_writer_commit(w);
 }
 
+/* Differences from the pattern over a whole read: frame times must be k / RATE. */
+typedef struct read_errors {
+    int frames;
+    double mean;       /* over every pixel */
+    double worst;      /* anywhere */
+    double flat_worst; /* inside the flat block, away from its edges */
+} read_errors;
+
+/* On a failed assertion *e keeps frames 0 and mean INFINITY. */
+static void read_to_end(int *kt__failed, kt_video_reader *r, read_errors *e)
+{
+    *e = (read_errors){0, INFINITY, 0.0, 0.0};
+    kt_image *img = NULL;
+    KT_ASSERT_OK(kt_image_create(W, H, &img));
+    int end = 0, frames = 0;
+    double sum = 0.0;
+    for (;;) {
+        double t = -1.0;
+        kt_status st = kt_video_read_gray(r, img, &t, &end);
+        if (st != KT_OK || end) {
+            kt_image_destroy(img);
+            KT_ASSERT_OK(st);
+            break;
+        }
+        KT_ASSERT_NEAR(t, frames / RATE, 1e-6);
+        for (int y = 0; y < H; ++y)
+            for (int x = 0; x < W; ++x) {
+                double d = fabs((double)img->buf[(size_t)y * img->stride + (size_t)x] - pattern(frames, x, y));
+                e->worst = fmax(e->worst, d);
+                if (x >= 44 && x < 68 && y >= 44 && y < 68)
+                    e->flat_worst = fmax(e->flat_worst, d);
+                sum += d;
+            }
+        ++frames;
+    }
+    e->frames = frames;
+    e->mean = frames ? sum / ((double)frames * W * H) : INFINITY;
+}
+
 KT_TEST(mjpg_round_trip_keeps_size_count_rate_and_pixels)
 {
     char path[512];
@@ -102,35 +141,19 @@ KT_TEST(mjpg_round_trip_keeps_size_count_rate_and_pixels)
     KT_ASSERT(in.frame_count == FRAMES);
     KT_ASSERT_NEAR(in.frame_rate, RATE, 1e-6);
     KT_ASSERT_MSG(strcmp(in.fourcc, "MJPG") == 0, "fourcc '%s'", in.fourcc);
+    /* JPEG rings at the pattern's steps (the block edge, the gradient's wrap), so the
+     * maximum is bounded inside the flat block and the mean over the whole frame. */
+    read_errors e;
+    read_to_end(kt__failed, r, &e);
+    printf("MJPG q95 round trip: mean |error| %.3f, max %.0f at steps, %.0f in the flat block (gray levels)\n",
+           e.mean, e.worst, e.flat_worst);
+    KT_ASSERT(e.frames == FRAMES);
+    KT_ASSERT(e.mean < 1.0);
+    KT_ASSERT(e.flat_worst <= 3.0);
+    KT_ASSERT(e.worst <= 40.0);
     kt_image *img = NULL;
     KT_ASSERT_OK(kt_image_create(W, H, &img));
-    int n = 0, end = 0;
-    /* JPEG rings at the pattern's steps (the block edge, the gradient's wrap), so the
-     * maximum is taken inside the flat block and the mean over the whole frame. */
-    double worst = 0.0, flat_worst = 0.0, sum = 0.0;
-    for (;;) {
-        double t = -1.0;
-        KT_ASSERT_OK(kt_video_read_gray(r, img, &t, &end));
-        if (end)
-            break;
-        KT_ASSERT_NEAR(t, n / RATE, 1e-6);
-        for (int y = 0; y < H; ++y)
-            for (int x = 0; x < W; ++x) {
-                double d = fabs((double)img->buf[(size_t)y * img->stride + (size_t)x] - pattern(n, x, y));
-                worst = fmax(worst, d);
-                if (x >= 44 && x < 68 && y >= 44 && y < 68)
-                    flat_worst = fmax(flat_worst, d);
-                sum += d;
-            }
-        ++n;
-    }
-    double mean = sum / ((double)n * W * H);
-    printf("MJPG q95 round trip: mean |error| %.3f, max %.0f at steps, %.0f in the flat block (gray levels)\n",
-           mean, worst, flat_worst);
-    KT_ASSERT(n == FRAMES);
-    KT_ASSERT(mean < 1.0);
-    KT_ASSERT(flat_worst <= 3.0);
-    KT_ASSERT(worst <= 40.0);
+    int end = 0;
     /* Seek back to frame 3: the block encodes the index. */
     KT_ASSERT_OK(kt_video_seek(r, 3));
     KT_ASSERT(kt_video_reader_position(r) == 3);
@@ -166,34 +189,17 @@ KT_TEST(mp4v_round_trip_keeps_size_count_rate_and_order)
     KT_ASSERT(in.frame_count == FRAMES);
     KT_ASSERT_NEAR(in.frame_rate, RATE, 1e-6);
     KT_ASSERT_MSG(strcmp(in.fourcc, "mp4v") == 0, "fourcc '%s'", in.fourcc);
-    kt_image *img = NULL;
-    KT_ASSERT_OK(kt_image_create(W, H, &img));
-    int n = 0, end = 0;
-    double flat_worst = 0.0, sum = 0.0;
-    for (;;) {
-        double t = -1.0;
-        KT_ASSERT_OK(kt_video_read_gray(r, img, &t, &end));
-        if (end)
-            break;
-        KT_ASSERT_NEAR(t, n / RATE, 1e-6);
-        for (int y = 0; y < H; ++y)
-            for (int x = 0; x < W; ++x) {
-                double d = fabs((double)img->buf[(size_t)y * img->stride + (size_t)x] - pattern(n, x, y));
-                if (x >= 44 && x < 68 && y >= 44 && y < 68)
-                    flat_worst = fmax(flat_worst, d);
-                sum += d;
-            }
-        ++n;
-    }
-    double mean = sum / ((double)n * W * H);
-    printf("mp4v round trip: mean |error| %.3f, %.0f in the flat block (gray levels; frames are 30 apart)\n", mean,
-           flat_worst);
-    KT_ASSERT(n == FRAMES);
+    read_errors e;
+    read_to_end(kt__failed, r, &e);
+    printf("mp4v round trip: mean |error| %.3f, %.0f in the flat block (gray levels; frames are 30 apart)\n", e.mean,
+           e.flat_worst);
+    KT_ASSERT(e.frames == FRAMES);
     /* The block levels of neighbouring frames are 30 apart: within 10 names the frame. */
-    KT_ASSERT(flat_worst <= 10.0);
-    KT_ASSERT(mean < 4.0);
-    kt_image_destroy(img);
+    KT_ASSERT(e.flat_worst <= 10.0);
+    KT_ASSERT(e.mean < 4.0);
     kt_video_close(r);
+    kt_image *img = NULL;
+    int end = 0;
 
     /* The first half of the file: the index (moov) is written last, so nothing is readable. */
     char *data = NULL;
