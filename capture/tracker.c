@@ -52,6 +52,9 @@ kt_status kt_tracker_options_validate(const kt_tracker_options *o)
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: min_decision_margin %g, expected >= 0", o->min_decision_margin);
     if (!(o->frame_rate >= 0.0 && o->frame_rate < 1e6))
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: frame_rate %g, expected >= 0", o->frame_rate);
+    if (!(o->force_frame_rate >= 0.0 && o->force_frame_rate <= 1000.0))
+        return kt_fail(KT_ERR_INVALID_ARG, "tracker: force_frame_rate %g, expected 0 (off) or up to 1000",
+                       o->force_frame_rate);
     if (!(o->pose.pixel_sigma >= 0.0) || o->pose.max_iterations < 0 || !(o->pose.continuity_ratio >= 0.0) ||
         !(o->pose.noise_floor >= 0.0))
         return kt_fail(KT_ERR_INVALID_ARG, "tracker: pose options out of range");
@@ -250,7 +253,8 @@ static kt_status kt__open_cams(const kt_track_input *in, const kt_tracker_option
                            tc->video_path, info.width, info.height, kt__cam_name(tc, c, nb, sizeof nb),
                            tc->camera.width, tc->camera.height);
         if (c == 0)
-            *rate = info.frame_rate > 0.0 ? info.frame_rate : o->frame_rate;
+            *rate = o->force_frame_rate > 0.0 ? o->force_frame_rate
+                                              : (info.frame_rate > 0.0 ? info.frame_rate : o->frame_rate);
         kt_track_clock_init(&cam->clock, *rate);
         if ((s = kt_image_create(info.width, info.height, &cam->frame)) != KT_OK)
             return s;

@@ -150,6 +150,11 @@ typedef struct kt_tracker_options {
     /* Capture frame rate when a camera's container gives none (0: 30). The first camera's
      * container rate is used otherwise. */
     double frame_rate;
+    /* > 0: the capture's frame rate whatever the containers state (the slots are
+     * round(t x rate) of each frame's timestamp t). For a variable-frame-rate MP4, whose
+     * stated rate is its frames over its duration (too low when frames were dropped), so
+     * its timestamps would drift across that rate's grid. 0: as frame_rate says. */
+    double force_frame_rate;
     /* Non-NULL: an overlay video per camera, <overlay_dir>/cam<i>_overlay.avi (MJPEG), with
      * the detections drawn (outlines, corner 0 marked, ids). Off by default. */
     const char *overlay_dir;

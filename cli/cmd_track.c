@@ -27,6 +27,9 @@ static void kt__track_help(FILE *out)
             "  --overlay DIR            also write DIR/cam<i>_overlay.avi with the detections drawn\n"
             "  --threads N              detection threads (default: min(cameras, 2))\n"
             "  --smooth HZ              low-pass the tracks at HZ (default: no smoothing)\n"
+            "  --fps F                  the capture's frame rate, over what the videos state (for a\n"
+            "                           variable-rate MP4, which states frames / duration; default:\n"
+            "                           the first video's rate)\n"
             "  -q, --quiet / -v, --verbose / -h, --help\n"
             "\n"
             "example:\n"
@@ -38,12 +41,13 @@ int kt_cmd_track(int argc, char **argv)
 {
     const char *out = NULL, *ms = NULL, *overlay = NULL;
     long threads = 0;
-    double smooth = 0.0;
+    double smooth = 0.0, fps = 0.0;
     kt_arg_list cam_files = {{0}, 0};
     const kt_arg_option options[] = {
         {'o', "output", KT_ARG_STRING, &out},     {0, "markerset", KT_ARG_STRING, &ms},
         {0, "overlay", KT_ARG_STRING, &overlay},  {0, "threads", KT_ARG_INT, &threads},
         {0, "smooth", KT_ARG_DOUBLE, &smooth},    {0, "camera", KT_ARG_LIST, &cam_files},
+        {0, "fps", KT_ARG_DOUBLE, &fps},
     };
     /* --camera takes two values (CAM.json VIDEO): the parser stores the first, the video is
      * the positional argument that follows it, matched here in order. */
@@ -68,6 +72,8 @@ int kt_cmd_track(int argc, char **argv)
         rc = kt_cli_usage_error("track", "--markerset M.json and -o TRACKS are required");
     else if (threads < 0 || threads > 64 || smooth < 0)
         rc = kt_cli_usage_error("track", "--threads must be in 0..64 and --smooth >= 0");
+    else if (fps != 0.0 && !(fps >= 1.0 && fps <= 1000.0))
+        rc = kt_cli_usage_error("track", "--fps %g: expected 1..1000", fps);
     if (rc >= 0) {
         free(pos);
         return rc;
@@ -96,6 +102,7 @@ int kt_cmd_track(int argc, char **argv)
     snprintf(trc, sizeof trc, "%s.trc", out);
     job.markerset = ms;
     job.smooth_hz = smooth;
+    job.fps = fps;
     job.threads = (int)threads;
     job.overlay_dir = overlay;
     job.sidecar_path = out;

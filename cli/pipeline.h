@@ -88,6 +88,7 @@ typedef struct kt_project {
     int threads;            /* 0: tracker default */
     int overlay;            /* nonzero: overlay videos in overlay/ */
     double quad_decimate;   /* detector quad decimation (track "quad_decimate"); 0: 2 */
+    double track_fps;       /* the capture's frame rate over the containers' (track "fps"); 0: theirs */
     /* actor */
     int calibrate;          /* default 1 */
     double window_start, window_end; /* seconds; end 0: the whole take */
@@ -168,6 +169,7 @@ typedef struct kt_track_job {
     double smooth_hz;
     int threads;
     double quad_decimate;    /* detector's quad decimation; 0: its default (2) */
+    double fps;              /* > 0: the capture's frame rate (kt_tracker_options.force_frame_rate) */
     const char *overlay_dir; /* NULL: none */
     const char *sidecar_path, *trc_path, *figures_path; /* figures_path may be NULL */
 } kt_track_job;

@@ -308,6 +308,7 @@ kt_status kt_pipeline_track(const kt_track_job *job, double *tracked_fraction)
     memset(&o, 0, sizeof o);
     o.threads = job->threads;
     o.detector.quad_decimate = job->quad_decimate;
+    o.force_frame_rate = job->fps;
     o.filter.cutoff_hz = job->smooth_hz;
     o.overlay_dir = job->overlay_dir;
     o.on_detections = kt__on_detections;

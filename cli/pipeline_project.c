@@ -287,9 +287,9 @@ static kt_status kt__project(kt__pctx *c, kt_project *p)
     if (s == KT_OK)
         s = kt_config_get_object_or(c->cfg, root, "track", NULL, &o);
     if (s == KT_OK && o) {
-        static const char *const tk[] = {"smooth_hz", "threads", "overlay", "quad_decimate"};
+        static const char *const tk[] = {"smooth_hz", "threads", "overlay", "quad_decimate", "fps"};
         int64_t th = 0;
-        s = kt_config_check_keys(c->cfg, o, tk, 4);
+        s = kt_config_check_keys(c->cfg, o, tk, sizeof tk / sizeof tk[0]);
         if (s == KT_OK)
             s = kt__nonneg(c, o, "smooth_hz", 0.0, &p->smooth_hz);
         if (s == KT_OK)
@@ -301,6 +301,11 @@ static kt_status kt__project(kt__pctx *c, kt_project *p)
         if (s == KT_OK && p->quad_decimate != 0.0 && !(p->quad_decimate >= 1.0 && p->quad_decimate <= 8.0))
             s = kt_config_fail_key(c->cfg, o, "quad_decimate", KT_ERR_PARSE, "must be 0 (default) or in [1, 8], got %g",
                                    p->quad_decimate);
+        if (s == KT_OK)
+            s = kt__nonneg(c, o, "fps", 0.0, &p->track_fps);
+        if (s == KT_OK && p->track_fps != 0.0 && !(p->track_fps >= 1.0 && p->track_fps <= 1000.0))
+            s = kt_config_fail_key(c->cfg, o, "fps", KT_ERR_PARSE, "must be 0 (the videos' own) or in [1, 1000], got %g",
+                                   p->track_fps);
         p->threads = (int)th;
     }
     if (s == KT_OK)

@@ -186,6 +186,8 @@ static kt_status kt__stage_track(kt_pipeline__run *r)
     kt_stamp_add_option(&st, "overlay", "%d", p->overlay);
     if (p->quad_decimate != 0.0)
         kt_stamp_add_option(&st, "quad_decimate", "%.17g", p->quad_decimate);
+    if (p->track_fps != 0.0)
+        kt_stamp_add_option(&st, "fps", "%.17g", p->track_fps);
     const char *outs[] = {side, trc, fig};
     if (s == KT_OK && !kt_pipeline__up_to_date(r, sr, &st, stamp_path, outs, 3)) {
         kt_track_job job;
@@ -199,6 +201,7 @@ static kt_status kt__stage_track(kt_pipeline__run *r)
         job.smooth_hz = p->smooth_hz;
         job.threads = p->threads;
         job.quad_decimate = p->quad_decimate;
+        job.fps = p->track_fps;
         job.overlay_dir = p->overlay ? ov : NULL;
         job.sidecar_path = side;
         job.trc_path = trc;

@@ -6,10 +6,12 @@
  * 30 fps) with its ground truth; the ffmpeg CLI (a real tool, not a mock: the test fails
  * when it is missing) re-encodes it into a variable-frame-rate Matroska file that keeps
  * the capture times as PTS, the way a camera that loses and repeats frames writes them:
- * frames 10-12 and 40 are left out, frames 5 and 20 appear twice. Two files:
+ * frames 10-12 and 40 are left out, frames 5 and 20 appear twice. Three files:
  *   "exact": each repeat has the same PTS as its original;
  *   "near":  each repeat is 5 ms after its original and every frame carries 0/4/8 ms of
- *            timestamp jitter.
+ *            timestamp jitter;
+ *   "mp4":   "near" in an MP4, whose stated rate is frames over duration (29.0 fps here):
+ *            the tracker is given the capture's rate (force_frame_rate, `track --fps`).
  * ffprobe confirms the PTS; the reader must return them; the tracker must give one slot
  * per capture frame (61), empty slots at the drops, the repeats counted and ignored, and
  * positions matching the truth of the same frame: in the image, where a one-frame shift
@@ -29,9 +31,10 @@
  * `-r 30` alone the encoder's time base is 1/30). The encoder refuses a PTS equal to the
  * previous one ("Invalid pts <= last"), so the "exact" repeats are encoded 1 ms late and
  * the `setts` bitstream filter then gives each packet 1 ms after its predecessor the
- * predecessor's PTS (Matroska accepts equal timestamps). Other containers: MP4 states an
- * average rate of frames over duration (29.3 fps for this clip), which drifts the grid;
- * AVI with `-fps_mode vfr` keeps the drops but discards the repeats itself. */
+ * predecessor's PTS (Matroska accepts equal timestamps). MP4 has no nominal rate: its
+ * average of frames over duration (29.0 fps for "near") would drift the grid, so that file
+ * is tracked with the rate forced. AVI with `-fps_mode vfr` keeps the drops but discards
+ * the repeats itself. */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>
@@ -191,10 +194,13 @@ typedef struct clip {
     int repeat_offset_ms; /* a repeat's PTS minus its original's */
     int jitter_ms;        /* frame n is stamped n / 30 s + (n mod 3) x jitter_ms */
     int raw;              /* 1: the tracker without filters (dropped slots stay empty) */
+    const char *ext;      /* the container */
+    double force_rate;    /* kt_tracker_options.force_frame_rate; 0: the file's stated rate */
 } clip;
 
-static const clip exact_clip = {"exact", 0, 0, 1};
-static const clip near_clip = {"near", 5, 4, 0};
+static const clip exact_clip = {"exact", 0, 0, 1, "mkv", 0.0};
+static const clip near_clip = {"near", 5, 4, 0, "mkv", 0.0};
+static const clip mp4_clip = {"mp4", 5, 4, 0, "mp4", RATE};
 
 /* The PTS (ms, before the container's rounding) of each packet the file should hold, in
  * order, with the capture frame each shows; the count. */
@@ -215,12 +221,12 @@ static size_t expected_packets(const clip *c, double *pts_ms, int *frame)
     return n;
 }
 
-/* Writes <dir>/<name>.mkv from cam0.avi with ffmpeg. */
+/* Writes <dir>/<name>.<ext> from cam0.avi with ffmpeg. */
 static void make_clip(int *kt__failed, const clip *c, char *path, size_t cap)
 {
     char src[600], log[600], err[600], graph[600];
     snprintf(src, sizeof src, "%s/cam0.avi", dir);
-    snprintf(path, cap, "%s/%s.mkv", dir, c->name);
+    snprintf(path, cap, "%s/%s.%s", dir, c->name, c->ext);
     snprintf(log, sizeof log, "%s/%s.ffmpeg.out", dir, c->name);
     snprintf(err, sizeof err, "%s/%s.ffmpeg.err", dir, c->name);
     /* In the 1/1000 time base: jitter on every frame by its index, then the main stream
@@ -382,12 +388,16 @@ static void check_clip(int *kt__failed, const clip *c)
             printf(" %d:%.0f", want_frame[i], 1e3 * pts[i]);
     printf("\n");
     KT_ASSERT_MSG(got == want, "%zu packets, planned %zu", got, want);
-    KT_ASSERT_MSG(fabs(avg_rate - RATE) < 1e-9, "stated rate %.4f", avg_rate);
+    /* Matroska states the nominal rate; MP4 frames over duration, below it with drops. */
+    if (c->force_rate > 0.0)
+        KT_ASSERT_MSG(avg_rate < RATE - 0.5, "stated rate %.4f: the forced rate would not be needed", avg_rate);
+    else
+        KT_ASSERT_MSG(fabs(avg_rate - RATE) < 1e-9, "stated rate %.4f", avg_rate);
     for (size_t i = 0; i < got; ++i)
         KT_ASSERT_MSG(fabs(1e3 * pts[i] - want_ms[i]) <= 0.51, "packet %zu (frame %d): PTS %.3f ms, planned %.3f", i,
                       want_frame[i], 1e3 * pts[i], want_ms[i]);
     for (size_t i = 1; i < got; ++i)
-        if (want_frame[i] == want_frame[i - 1]) /* Matroska stores whole ms */
+        if (want_frame[i] == want_frame[i - 1]) /* both containers store whole ms here */
             KT_ASSERT_MSG(fabs(1e3 * (pts[i] - pts[i - 1]) - c->repeat_offset_ms) < 1e-6,
                           "repeat of frame %d: %.3f ms after it", want_frame[i], 1e3 * (pts[i] - pts[i - 1]));
 
@@ -414,7 +424,7 @@ static void check_clip(int *kt__failed, const clip *c)
     printf("%s: reader: %zu frames at %.3f fps (%s), timestamps within %.2g s of ffprobe's\n", c->name, read,
            info.frame_rate, info.fourcc, worst);
     KT_ASSERT(read == got);
-    KT_ASSERT(fabs(info.frame_rate - RATE) < 1e-9);
+    KT_ASSERT(c->force_rate > 0.0 ? fabs(info.frame_rate - avg_rate) < 1e-3 : fabs(info.frame_rate - RATE) < 1e-9);
     KT_ASSERT_MSG(worst < 1e-6, "reader timestamps differ from the container's by %.3g s", worst);
 
     /* 3. The tracker: one slot per capture frame, drops empty, repeats ignored. */
@@ -426,6 +436,7 @@ static void check_clip(int *kt__failed, const clip *c)
     o.on_detections = on_det;
     o.on_detections_user = &pl;
     o.no_filter = c->raw;
+    o.force_frame_rate = c->force_rate;
     kt_marker_tracks *t = NULL;
     kt_track_report rep;
     double t0 = fixture_now();
@@ -505,5 +516,9 @@ KT_TEST(repeats_with_the_same_timestamp_and_drops_keep_frames_on_their_slots) { 
 
 KT_TEST(repeats_5_ms_later_and_jittered_timestamps_keep_frames_on_their_slots) { check_clip(kt__failed, &near_clip); }
 
+/* The same edits in an MP4: with the capture's rate given, the slots are as in Matroska. */
+KT_TEST(mp4_with_the_capture_rate_forced_keeps_frames_on_their_slots) { check_clip(kt__failed, &mp4_clip); }
+
 KT_TEST_MAIN(repeats_with_the_same_timestamp_and_drops_keep_frames_on_their_slots,
-             repeats_5_ms_later_and_jittered_timestamps_keep_frames_on_their_slots)
+             repeats_5_ms_later_and_jittered_timestamps_keep_frames_on_their_slots,
+             mp4_with_the_capture_rate_forced_keeps_frames_on_their_slots)

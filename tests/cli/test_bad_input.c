@@ -132,6 +132,8 @@ static const bad_case kt__cases[] = {
     {"track --camera @D/in/nan_camera.json @D/in/cut.avi --markerset " GAIT " -o @D/out/t", 3,
      {"nan_camera.json", "invalid token"}, {"t", "t.trc"}},
     {"track --markerset " GAIT " -o @D/out/t", 2, {"--camera", "track"}, {"t", "t.trc"}},
+    {"track --camera @D/in/nan_camera.json @D/in/cut.avi --markerset " GAIT " --fps 0.5 -o @D/out/t", 2,
+     {"--fps 0.5", "1..1000"}, {"t", "t.trc"}},
     /* run */
     {"run @D/in/missing.json", 1, {"missing.json", "No such file"}, {NULL}},
     {"run @D/in/empty.json", 3, {"empty.json", "expected"}, {NULL}},

@@ -169,6 +169,14 @@ KT_TEST(project_errors_point_into_the_file)
     KT_ASSERT_STATUS(KT_ERR_PARSE, kt_project_read_string("{\"synth\": {\"threads\": 65}, "
                                                           "\"characters\": [\"builtin:tall\"]}", "p.json", ".", &p));
     KT_ASSERT(strstr(kt_status_detail(), "threads"));
+    /* the capture's frame rate over the containers' (a variable-rate MP4's) */
+    KT_ASSERT_OK(kt_project_read_string("{\"synth\": {}, \"track\": {\"fps\": 30}, \"characters\": [\"builtin:tall\"]}",
+                                        "p.json", ".", &p));
+    KT_ASSERT(p.track_fps == 30.0);
+    kt_project_release(&p);
+    KT_ASSERT_STATUS(KT_ERR_PARSE, kt_project_read_string("{\"synth\": {}, \"track\": {\"fps\": 0.5}, "
+                                                          "\"characters\": [\"builtin:tall\"]}", "p.json", ".", &p));
+    KT_ASSERT(strstr(kt_status_detail(), "fps"));
 }
 
 KT_TEST_MAIN(second_run_skips_every_stage, editing_an_input_reruns_downstream_only,
