@@ -127,20 +127,30 @@ static void read_to_end(int *kt__failed, kt_video_reader *r, read_errors *e)
     e->mean = frames ? sum / ((double)frames * W * H) : INFINITY;
 }
 
-KT_TEST(mjpg_round_trip_keeps_size_count_rate_and_pixels)
+/* Writes the pattern video <tmp>/video_<name> with the default codec for its extension,
+ * which must leave no temporary, and opens it: size, count, rate and fourcc as written. */
+static void write_and_open(int *kt__failed, const char *name, const char *fourcc, char *path, size_t cap,
+                           kt_video_reader **r)
 {
-    char path[512];
-    tmp_path(path, sizeof path, "roundtrip.avi");
+    tmp_path(path, cap, name);
     remove(path);
     KT_ASSERT_OK(write_video(path, FRAMES, 0));
     KT_ASSERT(count_prefixed(".video_roundtrip") == 0);
-    kt_video_reader *r = NULL;
-    KT_ASSERT_OK(kt_video_open(path, &r));
-    kt_video_info in = kt_video_reader_info(r);
+    KT_ASSERT_OK(kt_video_open(path, r));
+    kt_video_info in = kt_video_reader_info(*r);
     KT_ASSERT(in.width == W && in.height == H);
     KT_ASSERT(in.frame_count == FRAMES);
     KT_ASSERT_NEAR(in.frame_rate, RATE, 1e-6);
-    KT_ASSERT_MSG(strcmp(in.fourcc, "MJPG") == 0, "fourcc '%s'", in.fourcc);
+    KT_ASSERT_MSG(strcmp(in.fourcc, fourcc) == 0, "fourcc '%s', expected %s", in.fourcc, fourcc);
+}
+
+KT_TEST(mjpg_round_trip_keeps_size_count_rate_and_pixels)
+{
+    char path[512];
+    kt_video_reader *r = NULL;
+    write_and_open(kt__failed, "roundtrip.avi", "MJPG", path, sizeof path, &r);
+    if (*kt__failed)
+        return;
     /* JPEG rings at the pattern's steps (the block edge, the gradient's wrap), so the
      * maximum is bounded inside the flat block and the mean over the whole frame. */
     read_errors e;
@@ -178,17 +188,10 @@ KT_TEST(mjpg_round_trip_keeps_size_count_rate_and_pixels)
 KT_TEST(mp4v_round_trip_keeps_size_count_rate_and_order)
 {
     char path[512];
-    tmp_path(path, sizeof path, "roundtrip.mp4");
-    remove(path);
-    KT_ASSERT_OK(write_video(path, FRAMES, 0));
-    KT_ASSERT(count_prefixed(".video_roundtrip") == 0);
     kt_video_reader *r = NULL;
-    KT_ASSERT_OK(kt_video_open(path, &r));
-    kt_video_info in = kt_video_reader_info(r);
-    KT_ASSERT(in.width == W && in.height == H);
-    KT_ASSERT(in.frame_count == FRAMES);
-    KT_ASSERT_NEAR(in.frame_rate, RATE, 1e-6);
-    KT_ASSERT_MSG(strcmp(in.fourcc, "mp4v") == 0, "fourcc '%s'", in.fourcc);
+    write_and_open(kt__failed, "roundtrip.mp4", "mp4v", path, sizeof path, &r);
+    if (*kt__failed)
+        return;
     read_errors e;
     read_to_end(kt__failed, r, &e);
     printf("mp4v round trip: mean |error| %.3f, %.0f in the flat block (gray levels; frames are 30 apart)\n", e.mean,
