@@ -117,11 +117,10 @@ typedef struct kt_tracker_options {
      * tag is tracked, the frame is detected in one region, the bounding box of the tracked
      * tags' regions and the last places of those lost in the previous frame, padded by
      * body_region_pad x the largest tracked tag's size in pixels (0: none), instead of a
-     * region per tag plus the recall searches (those then run only on frames with
-     * nothing tracked). The markerset is
-     * worn by one actor, so tags turning towards the camera or coming out from behind a
-     * limb appear inside or next to the box of those tracked, and are found on the frame
-     * they appear instead of at the next full-frame pass. While it runs, the full-frame
+     * region per tag plus the recall searches (those then run only on frames with nothing
+     * tracked). The markerset is worn by one actor, so tags turning towards the camera or
+     * coming out from behind a limb appear inside or next to the box of those tracked, and
+     * are found on the frame they appear instead of at the next full-frame pass. While it runs, the full-frame
      * passes come every body_full_frame_interval frames (0:
      * KT_TRACKER_BODY_FULL_FRAME_INTERVAL_DEFAULT), full_frame_interval otherwise (nothing
      * tracked). A box over roi_max_area of the image: a full-frame pass. no_body_region
