@@ -157,6 +157,12 @@ static kt_status check(const kt_marker_tracks *t, const kt_c3d_write_options *op
     else
         return kt_fail(KT_ERR_INVALID_ARG, "C3D writer: units '%.16s', expected mm, cm or m", u);
     P->scale = (float)(-1e-5 / P->unit); /* residual steps of 0.01 mm */
+    /* A file without points would carry nothing but a frame count, and the reader bounds
+     * the frames of such a file by its size (c3d_read.c), which a written header is far
+     * below: refuse rather than write a file that does not read back. */
+    if (t->marker_count == 0)
+        return kt_fail(KT_ERR_INVALID_ARG, "C3D writer: no markers to write (%zu empty frames); a C3D point file "
+                                           "needs at least one marker", t->frame_count);
     if (t->marker_count > 0x7fff)
         return kt_fail(KT_ERR_INVALID_ARG, "C3D writer: %zu markers, at most 32767 fit POINT:USED", t->marker_count);
     if (!fits_float(t->frame_rate) || !(t->frame_rate > 0) || !isfinite(t->start_time) || t->start_time < 0)

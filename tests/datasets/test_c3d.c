@@ -538,6 +538,13 @@ KT_TEST(writer_rejects_bad_tracks_and_keeps_the_old_file)
     t->frame_rate = 1e300;
     KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_c3d_write(path, t, NULL));
     t->frame_rate = 60.0;
+    /* No markers: nothing to write (the fuzzer's case: 6879 empty frames read from a 16 kB
+     * file, written as 1.5 kB that the reader's frames-within-the-file bound refuses). */
+    kt_marker_tracks *none = NULL;
+    KT_ASSERT_OK(kt_marker_tracks_create(0, 6879, 250.0, &none));
+    KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_c3d_write(path, none, NULL));
+    KT_ASSERT(strstr(kt_status_detail(), "no markers") != NULL);
+    kt_marker_tracks_destroy(none);
     kt_c3d_write_options o = {"furlong"};
     KT_ASSERT_STATUS(KT_ERR_INVALID_ARG, kt_c3d_write(path, t, &o));
     t->start_time = -1.0;
